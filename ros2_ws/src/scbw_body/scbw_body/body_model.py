@@ -1,0 +1,224 @@
+"""The body as the neural controllers see it: PyBullet dynamics (Eq. 4) driven by the 18
+muscles (Eqs. 2-11), the knee lock (Eq. 1) and the ground (Eqs. 29-31, R_t of Eq. 12).
+
+`BodyModel.advance(u_alpha)` integrates one window of steps for the alpha-motor commands
+u_alpha (n, 2, 9) and returns the body's samples over that window.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from scbw_core.jit import njit
+from .activation import ExcitationContraction, ec_step
+from .anthropometry import Anthropometry, from_params
+from .ground import Ground, contact_signal, ground_reaction
+from .kinematics import ANKLE, HIP, KNEE, LEG_BASE, N_Q, PITCH, PlanarKinematics, add_point_forces, \
+    contact_points, q_from_leg_angles
+from .knee_lock import knee_lock_torque
+from .muscles import MuscleModel, activation_terms, muscle_step
+from .planar_body import PlanarBody
+
+
+# q indices of [[ankle, knee, hip] right, [ankle, knee, hip] left]
+LEG_JOINTS_IN_Q = np.array([b + j for b in LEG_BASE for j in (ANKLE, KNEE, HIP)])
+
+
+@dataclass
+class BodySamples:
+    """Body samples at steps step0 .. step0 + n - 1 (state at the start of each step and the
+    forces that act during it). Legs [right, left]; joints [ankle, knee, hip]; contact points
+    [R heel, R toe, L heel, L toe]."""
+
+    step0: int
+    q: np.ndarray          # (n, 9) generalised coordinates (m, rad)
+    qd: np.ndarray         # (n, 9) their rates
+    grf_x: np.ndarray      # (n, 4) horizontal ground reaction, N
+    grf_y: np.ndarray      # (n, 4) vertical ground reaction, N
+    act: np.ndarray        # (n, 2, 9) muscle activations
+    force: np.ndarray      # (n, 2, 9) muscle forces, N
+
+    @property
+    def n(self) -> int:
+        return self.q.shape[0]
+
+    @property
+    def theta(self) -> np.ndarray:
+        """(n, 2, 3) joint angles [ankle, knee, hip] of [right, left], rad."""
+        return self.q[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+
+    @property
+    def theta_dot(self) -> np.ndarray:
+        return self.qd[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+
+    @property
+    def theta_tr(self) -> np.ndarray:
+        return self.q[:, PITCH]
+
+    @property
+    def theta_tr_dot(self) -> np.ndarray:
+        return self.qd[:, PITCH]
+
+    @property
+    def R_t(self) -> np.ndarray:
+        """(n, 2) contact signal of Eq. 12 for [right, left]."""
+        fy = self.grf_y
+        return contact_signal(fy[:, 0::2], fy[:, 1::2])
+
+
+def initial_state(params, kin: PlanarKinematics):
+    """q, qdot at t = 0 from Appendix C: joint angles and rates of both legs; the stance
+    leg's foot rests flat and still on the ground (choice C16), which fixes the hip
+    position, the trunk pitch and their rates."""
+    s = params.initial_state
+    w = (params.pattern_generator.f_PG + 1.0) / 2.0       # paper: (f_PG + 1)/2 rad/s
+    theta = np.array([s.theta_right, s.theta_left])
+    theta_dot = w * np.array([s.theta_dot_right_sign, s.theta_dot_left_sign])
+    stance = 0 if s.stance_leg == "right" else 1
+    a, k, h = theta[stance]
+    ad, kd, hd = theta_dot[stance]
+    phi_sh, phi_th = a, a + k               # foot flat: shank pitch = theta_a (Eq. 18)
+    phi_tr = a + k + h
+    L_sh, L_th = kin.L_sh, kin.L_th
+    sole = -kin.anth.foot.heel[1]
+    z_hip = sole + L_sh * math.cos(phi_sh) + L_th * math.cos(phi_th)
+    w_sh, w_th = ad, ad + kd
+    xd = L_sh * math.cos(phi_sh) * w_sh + L_th * math.cos(phi_th) * w_th
+    zd = -L_sh * math.sin(phi_sh) * w_sh - L_th * math.sin(phi_th) * w_th
+    q = q_from_leg_angles(0.0, z_hip, phi_tr, theta)
+    qd = q_from_leg_angles(xd, zd, ad + kd + hd, theta_dot)
+    return q, qd
+
+
+def obstacle_boxes(params) -> np.ndarray:
+    """Ground obstacles as rows [x_start, x_end, height] (m); none on flat ground."""
+    return np.zeros((0, 3))
+
+
+# rows of BodyModel.mus (muscle constants, 9 columns)
+A_ANKLE, A_KNEE, A_HIP, KP, BP, KACT, BACT, KLEQ, THETA_EQ, ABG = range(10)
+# layout of BodyModel.coeffs
+K_K, B_K, TH_MIN, TH_MAX, K_GY, B_GY, K_GX, B_GX, MU_K, MU_S, ANK_ON, ANK_MIN, ANK_MAX = range(13)
+
+
+@njit
+def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext_f, Q, rec_act, rec_f, rec_F):
+    """Generalised forces Q (9,) of step i of a window from the state y = [q, qdot] (18,).
+
+    EC(s) of u_alpha[i] (Eqs. 2-3, state ec_x), activation terms (Eqs. 8-9), ground (Eqs.
+    29-31) at heel and toe, muscles (Eqs. 5-11), knee lock (Eq. 1) and external point forces
+    ext_f[i] (4, 2), mapped to the joints by J^T. Records the activations rec_act[i] (2, 9),
+    the ground reaction rec_f[i] (4, 2) and the muscle forces rec_F[i] (2, 9).
+    geom: [[L_thigh, L_shank], heel (x, z), toe (x, z)]; ec_mat: [Phi (2 rows), Gamma];
+    mus: rows A_ANKLE..ABG above; coeffs: K_K..MU_S above.
+    """
+    q = y[:9]
+    qd = y[9:]
+    act = rec_act[i]
+    ec_step(ec_x, u_alpha[i].ravel(), ec_mat[0:2], ec_mat[2], act.ravel())
+    K_A = np.empty((2, 9))
+    B_A = np.empty((2, 9))
+    dl_act = np.empty((2, 9))
+    for leg in range(2):
+        activation_terms(act[leg], mus[KACT], mus[BACT], mus[ABG, 0], mus[ABG, 1], mus[ABG, 2], mus[KLEQ],
+                         K_A[leg], B_A[leg], dl_act[leg])
+    pos = np.empty((4, 2))
+    vel = np.empty((4, 2))
+    lev = np.empty((4, 6))
+    contact_points(q, qd, geom[0, 0], geom[0, 1], geom[1:3], pos, vel, lev)
+    f = rec_f[i]
+    ground_reaction(pos, vel, boxes, coeffs[K_GY], coeffs[B_GY], coeffs[K_GX], coeffs[B_GX],
+                    coeffs[MU_K], coeffs[MU_S], gstate, f)
+    theta = np.empty((2, 3))
+    theta_dot = np.empty((2, 3))
+    for leg in range(2):
+        b = 3 + 3 * leg
+        for j in range(3):                      # [ankle, knee, hip] from q's [hip, knee, ankle]
+            theta[leg, j] = q[b + 2 - j]
+            theta_dot[leg, j] = qd[b + 2 - j]
+    tau = np.empty((2, 3))
+    muscle_step(theta, theta_dot, mus[THETA_EQ, :3], mus[A_ANKLE:A_HIP + 1], mus[KP], mus[BP],
+                K_A, B_A, dl_act, rec_F[i], tau)
+    Q[0] = 0.0
+    Q[1] = 0.0
+    Q[2] = 0.0
+    for leg in range(2):
+        b = 3 + 3 * leg
+        Q[b] = tau[leg, 2]
+        Q[b + 1] = tau[leg, 1] + knee_lock_torque(theta[leg, 1], theta_dot[leg, 1], coeffs[K_K], coeffs[B_K],
+                                                  coeffs[TH_MIN], coeffs[TH_MAX])
+        Q[b + 2] = tau[leg, 0]
+        if coeffs[ANK_ON] != 0.0:   # addition A1 (switchable): ankle range limit of the form of Eq. 1
+            Q[b + 2] += knee_lock_torque(theta[leg, 0], theta_dot[leg, 0], coeffs[K_K], coeffs[B_K],
+                                         coeffs[ANK_MIN], coeffs[ANK_MAX])
+    add_point_forces(lev, f, Q)
+    add_point_forces(lev, ext_f[i], Q)
+
+
+class BodyModel:
+    """PyBullet body + muscles + EC(s) + knee lock + ground, stepped window by window."""
+
+    def __init__(self, params, boxes=None):
+        self.params = params
+        self.dt = params.simulation.dt
+        self.anth: Anthropometry = from_params(params)
+        self.kin = PlanarKinematics(self.anth)
+        self.body = PlanarBody(self.anth, self.dt, params.simulation.gravity)
+        self.muscles = m = MuscleModel(params)
+        self.ec = ExcitationContraction(params.muscles.rho, self.dt, 18)
+        self.ec_mat = np.vstack([self.ec.Phi, self.ec.Gamma])
+        self.ground = Ground(params, obstacle_boxes(params) if boxes is None else boxes)
+        k = params.knee_lock
+        self.geom = np.array([[self.kin.L_th, self.kin.L_sh], self.anth.foot.heel, self.anth.foot.toe])
+        pad = np.zeros(6)
+        self.mus = np.vstack([m.A_T, m.K_p, m.B_p, m.K_ACT, m.B_ACT, m.kappa_l_eq, np.r_[m.Theta_eq, pad],
+                              np.r_[m.alpha, m.beta, m.gamma, pad]])
+        al = params.ankle_limit
+        self.coeffs = np.array([k.K_k, k.B_k, k.theta_min, k.theta_max, *self.ground.coeffs,
+                                1.0 if al.enabled else 0.0, al.theta_min, al.theta_max])
+        self.q0, self.qd0 = initial_state(params, self.kin)
+        self.body.reset(self.q0, self.qd0)
+        self.step = 0
+        # optional callable(step0, n) -> (n, 4, 2) external point forces (F_x, F_z) at
+        # [R heel, R toe, L heel, L toe], or None
+        self.external = None
+
+    def initial_samples(self) -> BodySamples:
+        """The body sample of step 0 (before any step is taken), for the delay lines' history."""
+        q, qd = self.body.read()
+        pos, vel, _ = self.kin.contact_points(q, qd)
+        f = Ground(self.params, self.ground.boxes).reaction(pos, vel)
+        z = np.zeros((1, 2, 9))
+        return BodySamples(self.step, np.array([q]), np.array([qd]), f[None, :, 0].copy(), f[None, :, 1].copy(),
+                           z, z.copy())
+
+    def advance(self, u_alpha: np.ndarray) -> BodySamples:
+        """Integrate len(u_alpha) steps; u_alpha (n, 2, 9) alpha-motor commands (Eq. 26)."""
+        n = u_alpha.shape[0]
+        u_alpha = np.ascontiguousarray(u_alpha, dtype=float)
+        ext = self.external(self.step, n) if self.external is not None else None
+        ext_f = self._no_ext(n) if ext is None else np.ascontiguousarray(ext, dtype=float)
+        rec_y = np.empty((n, 18))
+        rec_act = np.empty((n, 2, 9))
+        rec_f = np.empty((n, 4, 2))
+        rec_F = np.empty((n, 2, 9))
+        Q = np.zeros(N_Q)
+        args = (u_alpha, self.ec.x, self.ec_mat, self.geom, self.mus, self.coeffs, self.ground.boxes,
+                self.ground.state, ext_f, Q, rec_act, rec_f, rec_F)
+        read, apply_and_step = self.body.read_flat, self.body.apply_and_step
+        for i in range(n):
+            rec_y[i] = read()
+            body_step(i, rec_y[i], *args)
+            apply_and_step(Q.tolist())
+        self.step += n
+        return BodySamples(self.step - n, rec_y[:, :9], rec_y[:, 9:], rec_f[:, :, 0], rec_f[:, :, 1], rec_act, rec_F)
+
+    def _no_ext(self, n: int) -> np.ndarray:
+        if getattr(self, "_zeros_ext", None) is None or self._zeros_ext.shape[0] != n:
+            self._zeros_ext = np.zeros((n, 4, 2))
+        return self._zeros_ext
+
+    def close(self) -> None:
+        self.body.close()

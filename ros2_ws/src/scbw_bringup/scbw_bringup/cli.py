@@ -1,0 +1,133 @@
+"""The `scbw` command line (scripts/scbw wraps it after setting up the environment).
+
+    scbw run [SCENARIO] --headless [--duration S] [--summary FILE.json]
+    scbw bench [--json FILE] [--duration S]
+    scbw tune SCENARIO [--duration S] [--generations G] [--popsize P] [--out FILE.json]
+
+Bad input (a parameter or scenario file, a command-line value) stops with a message that
+names the file, the key and what was expected, and a non-zero exit status; no traceback
+and no simulation.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from scbw_core.params import ParamError, load_scenario
+
+DEFAULT_SCENARIO = "normal_walking"
+EXIT_BAD_INPUT = 2
+
+
+def positive_seconds(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got '{text}'") from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got '{text}'")
+    return v
+
+
+def positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number > 0, got '{text}'") from None
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number > 0, got '{text}'")
+    return v
+
+
+def output_file(text: str) -> Path:
+    p = Path(text)
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        raise argparse.ArgumentTypeError(f"'{text}' is a directory, expected a file name")
+    if not parent.is_dir():
+        raise argparse.ArgumentTypeError(f"directory '{parent}' of '{text}' does not exist")
+    return p
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="scbw", description="SCBW: the neural walking model of Jo (2008).")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run a scenario")
+    run.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO,
+                     help=f"scenario name (scenarios/NAME.toml) or path to a scenario file (default {DEFAULT_SCENARIO})")
+    run.add_argument("--headless", action="store_true", help="run the model in this process, without ROS")
+    run.add_argument("--duration", type=positive_seconds, help="simulated seconds (default: the scenario's)")
+    run.add_argument("--summary", type=output_file, help="write the run summary as JSON to this file")
+    run.add_argument("--quiet", action="store_true", help="no progress lines")
+
+    bench = sub.add_parser("bench", help="real-time factors: headless model and bare engine loop")
+    bench.add_argument("--json", type=output_file, help="write the figures as JSON to this file")
+    bench.add_argument("--duration", type=positive_seconds, default=10.0, help="simulated seconds per measurement")
+    bench.add_argument("--repeats", type=positive_int, default=3, help="alternating measurements of each (median)")
+
+    tune = sub.add_parser("tune", help="fit the scenario's [free] parameters with CMA-ES")
+    tune.add_argument("scenario", help="scenario name or file with a [free] table")
+    tune.add_argument("--duration", type=positive_seconds, default=10.0)
+    tune.add_argument("--generations", type=positive_int, default=60)
+    tune.add_argument("--popsize", type=positive_int, default=10)
+    tune.add_argument("--sigma", type=float, default=0.25, help="initial step, fraction of each range")
+    tune.add_argument("--seed", type=positive_int, default=1)
+    tune.add_argument("--target-speed", type=float, default=1.2, help="m/s")
+    tune.add_argument("--workers", type=positive_int, default=2)
+    tune.add_argument("--out", type=output_file, default=Path("tune-best.json"))
+    return ap
+
+
+def cmd_run(args) -> int:
+    params = load_scenario(args.scenario)
+    duration = args.duration or params.duration_s or 30.0
+    if not args.headless:
+        print("note: the ROS 2 graph is not built yet; running headless", file=sys.stderr)
+    from .run import run_headless
+    summary = run_headless(params, duration, progress=not args.quiet)
+    text = json.dumps(summary, indent=2)
+    if args.summary:
+        args.summary.write_text(text + "\n")
+    print(text)
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import bench
+    figures = bench(args.duration, args.repeats)
+    text = json.dumps(figures, indent=2)
+    if args.json:
+        args.json.write_text(text + "\n")
+    print(text)
+    return 0
+
+
+def cmd_tune(args) -> int:
+    params = load_scenario(args.scenario)
+    if not params.free:
+        raise ParamError(f"{args.scenario}: the scenario has no [free] table of parameters to tune")
+    from .tune import tune
+    best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,
+                args.target_speed, args.out, workers=args.workers)
+    print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
+    return 0
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return {"run": cmd_run, "bench": cmd_bench, "tune": cmd_tune}[args.command](args)
+    except ParamError as exc:
+        print(f"scbw: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("scbw: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,89 @@
+"""Gait events and summary metrics from sampled body signals (shared by runs and reports)."""
+from __future__ import annotations
+
+import numpy as np
+
+# A foot-strike is a rising edge of R_t (Eq. 12) after the foot was off the ground for at
+# least this long; shorter lifts (a foot chattering on the ground) are not new steps.
+MIN_SWING_S = 0.1
+
+
+def foot_strikes(R_t: np.ndarray, dt: float, min_swing_s: float = MIN_SWING_S) -> np.ndarray:
+    """Sample indices where a foot touches down (R_t 0 -> 1 after >= min_swing_s in the air)."""
+    R = np.asarray(R_t) > 0.5
+    min_off = max(1, int(round(min_swing_s / dt)))
+    strikes = []
+    off_run = 0
+    for k in range(1, R.size):
+        if not R[k - 1]:
+            off_run += 1
+        else:
+            off_run = 0
+        if R[k] and not R[k - 1] and off_run >= min_off:
+            strikes.append(k)
+    return np.array(strikes, dtype=int)
+
+
+def foot_offs(R_t: np.ndarray, dt: float, min_swing_s: float = MIN_SWING_S) -> np.ndarray:
+    """Sample indices where a foot leaves the ground (R_t 1 -> 0) for at least min_swing_s."""
+    R = np.asarray(R_t) > 0.5
+    min_off = max(1, int(round(min_swing_s / dt)))
+    offs = []
+    for k in range(1, R.size):
+        if R[k - 1] and not R[k] and not R[k:k + min_off].any() and k + min_off <= R.size:
+            offs.append(k)
+    return np.array(offs, dtype=int)
+
+
+def strikes_alternate(right: np.ndarray, left: np.ndarray) -> bool:
+    """True when right and left foot-strikes strictly alternate in time."""
+    events = sorted([(int(k), 0) for k in right] + [(int(k), 1) for k in left])
+    return all(a[1] != b[1] for a, b in zip(events, events[1:]))
+
+
+def time_normalised_cycles(signal: np.ndarray, strikes: np.ndarray, n_points: int = 101) -> np.ndarray:
+    """(cycles, n_points, channels): signal (samples, channels) resampled from each strike to the next."""
+    signal = np.asarray(signal, dtype=float).reshape(len(signal), -1)
+    out = []
+    for a, b in zip(strikes[:-1], strikes[1:]):
+        x = np.linspace(a, b, n_points)
+        k = np.arange(a, b + 1)
+        out.append(np.stack([np.interp(x, k, signal[a:b + 1, c]) for c in range(signal.shape[1])], axis=1))
+    return np.array(out).reshape(-1, n_points, signal.shape[1])
+
+
+def limit_cycle_rms_deg(theta: np.ndarray, strikes: np.ndarray, last: int = 5) -> float | None:
+    """RMS difference (deg) of the time-normalised joint trajectories between consecutive strides,
+    over the last `last` strides (needs last + 1 strikes); None when there are too few."""
+    if len(strikes) < last + 1:
+        return None
+    cycles = time_normalised_cycles(theta.reshape(len(theta), -1), strikes[-(last + 1):])
+    diffs = np.diff(cycles, axis=0)
+    return float(np.degrees(np.sqrt(np.mean(diffs ** 2))))
+
+
+def summarise(dt: float, q: np.ndarray, theta: np.ndarray, R_t: np.ndarray, fell: bool,
+              fall_time: float | None, speed_window_s: float = 10.0) -> dict:
+    """The gait part of a run summary (see README: summary JSON keys)."""
+    n = len(q)
+    duration = n * dt
+    x = q[:, 0]
+    right = foot_strikes(R_t[:, 0], dt)
+    left = foot_strikes(R_t[:, 1], dt)
+    w = min(int(round(speed_window_s / dt)), n - 1)
+    mean_speed = float((x[-1] - x[-1 - w]) / (w * dt)) if w > 0 else 0.0
+    t_from = duration - speed_window_s
+    recent = right[right * dt >= t_from]
+    period = float(np.mean(np.diff(recent)) * dt) if len(recent) >= 2 else None
+    return {
+        "sim_duration_s": round(duration, 9),
+        "fell": bool(fell),
+        "fall_time_s": fall_time,
+        "distance_m": float(x[-1] - x[0]),
+        "mean_speed_mps": mean_speed,
+        "strides": int(len(right)),
+        "left_strikes": int(len(left)),
+        "stride_period_s": period,
+        "strikes_alternate": strikes_alternate(right, left),
+        "limit_cycle_rms_deg": limit_cycle_rms_deg(theta, right),
+    }

@@ -1,0 +1,123 @@
+"""The headless runner: the body, spinal and supraspinal objects composed in one process,
+exchanging windows of samples exactly as the ROS nodes do.
+
+Window protocol (also the graph's): windows of N steps, N = the shortest transmission
+delay in steps. For window w (steps wN .. wN + N - 1):
+  1. the supraspinal system computes u_desc of window w from body samples of windows < w
+     (its inputs are delayed by >= N steps),
+  2. the spinal cord computes u_alpha of window w from body samples and u_desc of windows < w,
+  3. the body integrates window w and returns its samples, which both receive.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from scbw_body.body_model import BodyModel, BodySamples
+from scbw_spinal.spinal_cord import SpinalCord
+from scbw_supraspinal.supraspinal import Supraspinal
+
+
+# A run whose generalised velocities exceed this (rad/s or m/s) has left physics behind
+# (e.g. an unstable parameter set): it ends like a fall and is flagged "diverged".
+DIVERGED_RATE = 100.0
+
+
+def window_steps(params) -> int:
+    """N: the shortest delay on any path into the spinal cord or the supraspinal system, in steps."""
+    d, dt = params.delays, params.simulation.dt
+    delays = list(d.T_pr) + list(d.T_sp) + list(d.T_spr) + [d.T_ves, d.T_Rt]
+    return max(1, int(round(min(delays) / dt)))
+
+
+@dataclass
+class Recording:
+    """Everything a headless run produced, sample by sample (step k at t = k dt)."""
+
+    dt: float
+    q: list = field(default_factory=list)
+    qd: list = field(default_factory=list)
+    grf_x: list = field(default_factory=list)
+    grf_y: list = field(default_factory=list)
+    act: list = field(default_factory=list)
+    force: list = field(default_factory=list)
+    u_alpha: list = field(default_factory=list)
+    u_desc: list = field(default_factory=list)
+    keep_muscles: bool = True
+
+    def add(self, s: BodySamples, u_alpha: np.ndarray, u_desc: np.ndarray) -> None:
+        self.q.append(s.q)
+        self.qd.append(s.qd)
+        self.grf_x.append(s.grf_x)
+        self.grf_y.append(s.grf_y)
+        if self.keep_muscles:
+            self.act.append(s.act)
+            self.force.append(s.force)
+            self.u_alpha.append(u_alpha)
+            self.u_desc.append(u_desc)
+
+    def arrays(self) -> dict:
+        cat = lambda xs: np.concatenate(xs) if xs else np.zeros((0,))
+        return {k: cat(getattr(self, k)) for k in ("q", "qd", "grf_x", "grf_y", "act", "force", "u_alpha", "u_desc")}
+
+
+class Simulation:
+    """One SCBW run: body + spinal cord + supraspinal system, advanced window by window."""
+
+    def __init__(self, params, keep_muscles: bool = True):
+        self.params = params
+        self.dt = params.simulation.dt
+        self.N = window_steps(params)
+        self.body = BodyModel(params)
+        s0 = self.body.initial_samples()
+        self.spinal = SpinalCord(params, s0.theta[0])
+        self.supra = Supraspinal(params, s0.theta[0], s0.theta_dot[0], s0.theta_tr[0], s0.theta_tr_dot[0], s0.R_t[0])
+        self.fall_height = params.simulation.fall_height
+        self.window = 0
+        self.fell = False
+        self.diverged = False
+        self.fall_time: float | None = None
+        self.rec = Recording(self.dt, keep_muscles=keep_muscles)
+
+    @property
+    def t(self) -> float:
+        return self.body.step * self.dt
+
+    def step_window(self, n: int | None = None) -> BodySamples:
+        n = self.N if n is None else n
+        k0 = self.body.step
+        u_desc, _ = self.supra.descending(k0, n)
+        self.spinal.push_descending(k0, u_desc)
+        u_alpha = self.spinal.alpha_command(k0, n)
+        s = self.body.advance(u_alpha)
+        self.spinal.push_body(k0, s.theta)
+        self.supra.push_body(k0, s.theta, s.theta_dot, s.theta_tr, s.theta_tr_dot, s.R_t)
+        self.rec.add(s, u_alpha, u_desc)
+        self.window += 1
+        z_trunk = s.q[:, 1] + self.body.anth.trunk.com_from_lower * np.cos(s.q[:, 2])
+        low = np.flatnonzero(~(z_trunk >= self.fall_height))       # also catches NaN
+        wild = np.flatnonzero(~(np.abs(s.qd).max(axis=1) <= DIVERGED_RATE))
+        if wild.size and (not low.size or wild[0] <= low[0]):
+            self.diverged = True
+            low = wild
+        if low.size:
+            self.fell = True
+            self.fall_time = (k0 + int(low[0])) * self.dt
+        return s
+
+    def run(self, duration: float, progress=None, progress_every: float = 5.0) -> None:
+        total = int(round(duration / self.dt))
+        t_wall0 = time.perf_counter()
+        next_report = progress_every
+        while self.body.step < total and not self.fell:
+            self.step_window(min(self.N, total - self.body.step))
+            if progress is not None and self.t >= next_report:
+                progress(self.t, time.perf_counter() - t_wall0, self)
+                next_report += progress_every
+        self.wall_time = time.perf_counter() - t_wall0
+
+    def close(self) -> None:
+        self.body.close()

@@ -1,0 +1,74 @@
+"""Neural transmission delay: x(t - T) of a signal sampled every dt.
+
+The one implementation of every delay of the model: T_pr (Eq. 15), T_spr (Eq. 19),
+T_sp (Eqs. 25, 27), and the delays of the trunk-pitch estimate and of R_t (choices C8, C9).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class DelayLine:
+    """A multichannel delay line keyed by the integer simulation step.
+
+    Channel c of the output at step k is the input of channel c at step k - d_c,
+    with d_c = T_c / dt (a whole number of steps, checked). Before `start_step` (the
+    first sample pushed, 0 by default) the line holds `initial`: the signal's value there.
+    Samples are pushed in order, window by window, as they are produced.
+    """
+
+    def __init__(self, delays_s, dt: float, initial, start_step: int = 0, capacity: int = 4096):
+        delays_s = np.atleast_1d(np.asarray(delays_s, dtype=float))
+        initial = np.asarray(initial, dtype=float).reshape(-1)
+        steps = delays_s / dt
+        d = np.rint(steps).astype(np.int64)
+        if np.any(np.abs(steps - d) > 1e-6):
+            raise ValueError(f"delays {delays_s.tolist()} s are not whole multiples of dt = {dt} s")
+        if np.any(d < 0):
+            raise ValueError("delays must be >= 0")
+        if d.size == 1 and initial.size > 1:
+            d = np.full(initial.size, d[0])
+        if d.size != initial.size:
+            raise ValueError(f"{d.size} delays for {initial.size} channels")
+        self.delay_steps = d
+        self.width = w = initial.size
+        self._dmax = int(d.max())
+        # ring of rows; row r holds step self._base + r. It starts with the history.
+        self._buf = np.empty((max(capacity, 2 * self._dmax + 64), w))
+        self._flat = self._buf.reshape(-1)
+        self._buf[:self._dmax] = initial
+        self._len = self._dmax
+        self._base = start_step - self._dmax
+        self.next_step = start_step
+        self._offsets = -d * w + np.arange(w)          # flat offset of each channel's delayed sample
+        self._index_cache: dict[int, np.ndarray] = {}
+
+    def push(self, first_step: int, samples) -> None:
+        """Append the samples of steps first_step, first_step + 1, ... (contiguous)."""
+        samples = np.asarray(samples, dtype=float).reshape(-1, self.width)
+        if first_step != self.next_step:
+            raise ValueError(f"delay line expected step {self.next_step}, got {first_step}")
+        n = samples.shape[0]
+        if self._len + n > self._buf.shape[0]:
+            keep = self._dmax
+            if keep + n > self._buf.shape[0]:
+                raise ValueError(f"delay line: {n} samples at once exceed its capacity")
+            self._buf[:keep] = self._buf[self._len - keep:self._len]
+            self._base += self._len - keep
+            self._len = keep
+        self._buf[self._len:self._len + n] = samples
+        self._len += n
+        self.next_step += n
+
+    def read(self, first_step: int, n: int) -> np.ndarray:
+        """The delayed signal at steps first_step .. first_step + n - 1, shape (n, width)."""
+        row = first_step - self._base
+        if row - self._dmax < 0:
+            raise ValueError(f"delay line: step {first_step - self._dmax} is no longer held")
+        if first_step + n - 1 - int(self.delay_steps.min()) >= self.next_step:
+            raise ValueError(f"delay line: step {first_step + n - 1 - int(self.delay_steps.min())} "
+                             f"not yet pushed (have < {self.next_step})")
+        idx = self._index_cache.get(n)
+        if idx is None:
+            idx = self._index_cache[n] = (np.arange(n) * self.width)[:, None] + self._offsets[None, :]
+        return self._flat.take(idx + row * self.width)

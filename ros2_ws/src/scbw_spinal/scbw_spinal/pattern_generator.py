@@ -1,0 +1,63 @@
+"""The five-pulse spinal pattern generator (Eq. 13, Table 2) and its synergies W_PG (Eq. 14)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from scbw_core.jit import njit
+
+
+@njit
+def pattern_pulses(t, f_PG, m_PG, leg_phase0, phi, h, u_PG):
+    """Eq. 13 at times t (n,): u_PG (n, legs, 5).
+
+    u_PG,i = m_PG 1[cos(2 pi (f_PG t + s_leg - phi_i)) - h_i]_+ for i = 1..4 (phi_i in
+    cycles, choice C11; s_leg the leg's phase at t = 0), u_PG,5 = m_PG 1[1 - sum_i u_PG,i]_+.
+    """
+    for k in range(t.shape[0]):
+        for leg in range(leg_phase0.shape[0]):
+            total = 0.0
+            for i in range(4):
+                on = math.cos(2.0 * math.pi * (f_PG * t[k] + leg_phase0[leg] - phi[i])) - h[i] > 0.0
+                u_PG[k, leg, i] = m_PG if on else 0.0
+                total += u_PG[k, leg, i]
+            u_PG[k, leg, 4] = m_PG if 1.0 - total > 0.0 else 0.0
+
+
+class PatternGenerator:
+    """The legs run half a cycle apart (Section 2.2.1: "180 degrees phase different"): the
+    left leg starts at `leading_leg_phase`, the right leg half a cycle later (choice C12)."""
+
+    def __init__(self, params):
+        pg = params.pattern_generator
+        self.f_PG, self.m_PG = pg.f_PG, pg.m_PG
+        self.phi = pg.phi.copy()
+        self.h = np.cos(np.pi * pg.h_arccos_over_pi)
+        self.leg_phase0 = np.array([pg.leading_leg_phase + 0.5, pg.leading_leg_phase])  # [right, left]
+        self.W_PG = pg.W_PG.copy()          # (5, 9): row i distributes u_PG,i to the nine muscles
+
+    def phase(self, t) -> np.ndarray:
+        """(n, 2) gait-cycle phase in [0, 1) of [right, left] at times t (s)."""
+        t = np.asarray(t, dtype=float).reshape(-1, 1)
+        return np.mod(self.f_PG * t + self.leg_phase0, 1.0)
+
+    def pulses(self, t) -> np.ndarray:
+        """u_PG (n, 2, 5) at times t (s): Eq. 13."""
+        t = np.ascontiguousarray(np.atleast_1d(t), dtype=float)
+        u = np.empty((t.shape[0], 2, 5))
+        pattern_pulses(t, self.f_PG, self.m_PG, self.leg_phase0, self.phi, self.h, u)
+        return u
+
+    def spinal_activation(self, u_PG: np.ndarray) -> np.ndarray:
+        """u_SP = W_PG u_PG (Eq. 14): (n, 2, 9) from (n, 2, 5)."""
+        return u_PG @ self.W_PG
+
+    def on_intervals(self) -> list[list[tuple[float, float]]]:
+        """Analytic on-intervals of pulses 1-4 in cycles, within [0, 1) (for tests and figures)."""
+        out = []
+        half = np.arccos(self.h) / (2.0 * np.pi)
+        for i in range(4):
+            a, b = (self.phi[i] - half[i]) % 1.0, (self.phi[i] + half[i]) % 1.0
+            out.append([(a, b)] if a < b else [(a, 1.0), (0.0, b)])
+        return out

@@ -1,0 +1,78 @@
+"""The spinal cord of both legs: alpha-motor summation (Eqs. 26, 28) of the pattern generator
+(Eqs. 13-14), the segmental reflex (Eq. 15), the descending command u_desc (Eq. 25) and
+voluntary pulses (Eq. 27), with the transmission delays T_pr and T_sp it receives through.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from scbw_core.delay_line import DelayLine
+
+from .pattern_generator import PatternGenerator
+from .reflex import SegmentalReflex
+from .voluntary import LEG_INDEX, VoluntaryPulse
+
+
+class SpinalCord:
+    def __init__(self, params, theta0: np.ndarray):
+        """theta0: (2, 3) joint angles at t = 0 (the history the T_pr delay lines start with)."""
+        self.dt = params.simulation.dt
+        self.pg = PatternGenerator(params)
+        self.reflex = SegmentalReflex(params)
+        d = params.delays
+        self.muscle_joint = d.muscle_joint.astype(int)
+        self.T_sp = d.T_sp.copy()
+        self.T_sp_muscle = d.T_sp[self.muscle_joint]                                  # (9,) per muscle
+        self.theta_pr = DelayLine(np.tile(d.T_pr, 2), self.dt, np.ravel(theta0))       # Eq. 15
+        self.u_desc = DelayLine(np.tile(self.T_sp_muscle, 2), self.dt, np.zeros(18))  # Eq. 25
+        self.rectify = params.motoneuron.rectify
+        self.pulses: list[VoluntaryPulse] = []
+        self._voluntary_line: DelayLine | None = None   # u_p and theta_th overrides, delayed by T_sp
+
+    def add_pulse(self, pulse: VoluntaryPulse) -> None:
+        self.pulses.append(pulse)
+
+    def push_body(self, step0: int, theta: np.ndarray) -> None:
+        """Joint angles (n, 2, 3) of the body's steps step0.. as they arrive."""
+        self.theta_pr.push(step0, theta.reshape(theta.shape[0], 6))
+
+    def push_descending(self, step0: int, u_desc: np.ndarray) -> None:
+        """Undelayed supraspinal output u_d + u_ves (n, 2, 9) of steps step0.."""
+        self.u_desc.push(step0, u_desc.reshape(u_desc.shape[0], 18))
+
+    def _voluntary(self, step0: int, n: int, t: np.ndarray):
+        """u_v (n, 2, 9) of Eq. 27 and the reflex thresholds theta_th (n, 2, 3), or (0, None)
+        while no pulse is on its way. The cortical pulse u_p and any threshold override
+        (Section 3.2.2) travel down through T_sp, muscle by muscle and joint by joint."""
+        t_end = t[-1]
+        horizon = float(self.T_sp.max())
+        self.pulses = [p for p in self.pulses if p.onset + p.duration + horizon >= t[0]]
+        if not self.pulses and self._voluntary_line is None:
+            return 0.0, None
+        if self._voluntary_line is None:
+            self._voluntary_line = DelayLine(np.concatenate([np.tile(self.T_sp_muscle, 2), np.tile(self.T_sp, 2)]),
+                                             self.dt, np.zeros(24), start_step=step0)
+        cortex = np.zeros((n, 24))           # [u_p W_V (2 x 9), theta_th - normal while on (2 x 3)]
+        for p in self.pulses:
+            on = p.u_p(t)
+            cortex[:, :18] += on[:, None] * p.weights().reshape(1, 18)
+            for leg, th in p.theta_th.items():
+                cols = slice(18 + 3 * LEG_INDEX[leg], 21 + 3 * LEG_INDEX[leg])
+                cortex[on != 0, cols] = np.asarray(th) - self.reflex.theta_th
+        line = self._voluntary_line
+        line.push(step0, cortex)
+        delayed = line.read(step0, n)
+        if not self.pulses and not delayed.any() and t_end > 0:
+            self._voluntary_line = None      # everything has arrived; stop carrying zeros
+        return delayed[:, :18].reshape(n, 2, 9), self.reflex.theta_th + delayed[:, 18:].reshape(n, 2, 3)
+
+    def alpha_command(self, step0: int, n: int) -> np.ndarray:
+        """u_alpha (n, 2, 9) for steps step0 .. step0 + n - 1 (Eqs. 26, 28)."""
+        t = (step0 + np.arange(n)) * self.dt
+        u_SP = self.pg.spinal_activation(self.pg.pulses(t))                                  # Eq. 14
+        theta_hat = self.theta_pr.read(step0, n).reshape(n, 2, 3)
+        u_v, theta_th = self._voluntary(step0, n, t)                                         # Eq. 27
+        u_reflex = self.reflex.command(theta_hat, theta_th)                                   # Eq. 15
+        u_desc = self.u_desc.read(step0, n).reshape(n, 2, 9)                                  # Eq. 25
+        u_alpha = u_desc + u_SP + u_reflex + u_v                                              # Eq. 28
+        return np.maximum(u_alpha, 0.0) if self.rectify else u_alpha

@@ -1,0 +1,54 @@
+"""The cerebro-cerebellar COM channel: Eqs. 16-23 (Fig. 2b)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from scbw_core.jit import njit
+
+
+@njit
+def integrate_x_cb(x_cb, drive, decay, gain, out):
+    """Eq. 22 held over each step: x_cb <- decay x_cb + gain drive; out[k] = x_cb before step k."""
+    for k in range(drive.shape[0]):
+        for leg in range(drive.shape[1]):
+            out[k, leg] = x_cb[leg]
+            x_cb[leg] = decay * x_cb[leg] + gain * drive[k, leg]
+
+
+class CerebroCerebellarChannel:
+    """One channel per leg; state x_cb (Eq. 22), output u_cb (Eq. 21).
+
+    Eq. 22 is x_cb = (s + i_r)^-1 (i_a (u_ref - y) - s f y) with y = p^T theta_hat, i.e.
+    dx_cb/dt = -i_r x_cb + i_a (u_ref - y) - f dy/dt. The input is held over each step and
+    the equation integrated exactly; dy/dt = p^T (delayed joint velocities), which the
+    muscle spindles report along with the angles.
+    """
+
+    def __init__(self, params, n_legs: int = 2):
+        c = params.cerebrocerebellum
+        self.i_a, self.i_r, self.f = c.i_a, c.i_r, c.f
+        self.g_b, self.g_k = c.g_b, c.g_k
+        self.u_ref = c.u_ref
+        self.p = c.p.copy()
+        self.W_C = c.W_C.copy()
+        self.output_scale = c.output_scale
+        dt = params.simulation.dt
+        self.decay = math.exp(-self.i_r * dt)
+        self.gain = (1.0 - self.decay) / self.i_r if self.i_r > 0 else dt
+        self.x_cb = np.zeros(n_legs)          # starts at 0
+
+    def run(self, y: np.ndarray, y_dot: np.ndarray):
+        """u_cb (n, legs) from y = x_com_hat (n, legs) and its rate; advances x_cb (Eqs. 21-22)."""
+        drive = self.i_a * (self.u_ref - y) - self.f * y_dot
+        x_cb = np.empty_like(drive)
+        integrate_x_cb(self.x_cb, drive, self.decay, self.gain, x_cb)          # Eq. 22
+        if self.g_b == 0.0:                                  # Eq. 21 with g_b = 0 (Appendix C.1)
+            return self.g_k * x_cb
+        x_cb_dot = -self.i_r * x_cb + drive
+        return self.g_k * x_cb + self.g_b * x_cb_dot         # Eq. 21
+
+    def descending(self, u_cb: np.ndarray, R_t: np.ndarray) -> np.ndarray:
+        """u_d = R_t W_C u_cb (Eq. 23), times output_scale (choice C19): (n, legs, 9)."""
+        return (R_t * u_cb)[..., None] * (self.output_scale * self.W_C)

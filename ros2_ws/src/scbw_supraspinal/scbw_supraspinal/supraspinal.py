@@ -1,0 +1,47 @@
+"""The supraspinal system: the cerebro-cerebellar COM channels of both legs (Eqs. 16-23) and
+the vestibulospinal reflex (Eq. 24), whose sum is u_desc before the descending delay T_sp
+(Eq. 25; the spinal cord applies T_sp where the command arrives)."""
+from __future__ import annotations
+
+import numpy as np
+
+from scbw_core.delay_line import DelayLine
+
+from .cerebellum import CerebroCerebellarChannel
+from .com_estimate import x_com_hat
+from .vestibulospinal import VestibulospinalReflex
+
+
+class Supraspinal:
+    def __init__(self, params, theta0, theta_dot0, theta_tr0: float, theta_tr_dot0: float, R_t0):
+        """The arguments are the body's signals at t = 0, the history the delay lines start with."""
+        self.dt = params.simulation.dt
+        d = params.delays
+        self.cb = CerebroCerebellarChannel(params)
+        self.ves = VestibulospinalReflex(params)
+        # joint angles and rates of both legs, delayed by T_spr (Eq. 19)
+        self.theta_spr = DelayLine(np.tile(d.T_spr, 4), self.dt,
+                                   np.concatenate([np.ravel(theta0), np.ravel(theta_dot0)]))
+        # trunk pitch and its rate delayed by T_ves (choice C8), R_t of both legs by T_Rt (choice C9)
+        self.trunk_contact = DelayLine([d.T_ves, d.T_ves, d.T_Rt, d.T_Rt], self.dt,
+                                       [theta_tr0, theta_tr_dot0, *np.ravel(R_t0)])
+        self.ves_stance_only = params.vestibulospinal.legs == "stance"
+
+    def push_body(self, step0: int, theta, theta_dot, theta_tr, theta_tr_dot, R_t) -> None:
+        n = theta.shape[0]
+        self.theta_spr.push(step0, np.concatenate([theta.reshape(n, 6), theta_dot.reshape(n, 6)], axis=1))
+        self.trunk_contact.push(step0, np.column_stack([theta_tr, theta_tr_dot, R_t]))
+
+    def descending(self, step0: int, n: int):
+        """u_d + u_ves (n, 2, 9) at steps step0.. (before T_sp), and its parts for recording."""
+        # theta_hat and its rate, [right, left] x [ankle, knee, hip]: rows 0-1 angles, 2-3 rates
+        theta_hat = self.theta_spr.read(step0, n).reshape(n, 4, 3)
+        y = x_com_hat(self.cb.p, theta_hat)                                   # Eq. 19, (n, 4)
+        u_cb = self.cb.run(y[:, :2], y[:, 2:])                                # Eqs. 21-22
+        tc = self.trunk_contact.read(step0, n)
+        R_t = tc[:, 2:]
+        u_d = self.cb.descending(u_cb, R_t)                                   # Eq. 23
+        u_ves = self.ves.command(tc[:, 0], tc[:, 1])[:, None, :]              # Eq. 24
+        if self.ves_stance_only:
+            u_ves = u_ves * R_t[:, :, None]
+        return u_d + u_ves, {"x_com_hat": y[:, :2], "u_cb": u_cb, "u_d": u_d, "u_ves": u_ves}

@@ -1,0 +1,48 @@
+"""The one delay line (T_pr, T_spr, T_sp, trunk-pitch and R_t delays)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scbw_core.delay_line import DelayLine
+
+DT = 0.0005
+
+
+def test_returns_exactly_the_value_from_T_earlier():
+    rng = np.random.default_rng(0)
+    delays = [0.020, 0.0175, 0.015, 0.0, 0.040]            # s, one per channel
+    x = rng.normal(size=(5000, 5))
+    line = DelayLine(delays, DT, initial=x[0])
+    d = np.rint(np.array(delays) / DT).astype(int)
+    for w0 in range(0, 5000, 30):                          # windows of 30 steps, as the runner does
+        n = min(30, 5000 - w0)
+        line.push(w0, x[w0:w0 + n])
+        got = line.read(w0, n)
+        for c in range(5):
+            src = np.arange(w0, w0 + n) - d[c]
+            expect = np.where(src >= 0, x[np.clip(src, 0, None), c], x[0, c])
+            assert np.array_equal(got[:, c], expect)      # bit for bit: a delay is a copy
+
+
+def test_history_before_start_is_the_initial_value_and_future_is_refused():
+    line = DelayLine([0.01], DT, initial=[7.0])
+    line.push(0, np.arange(10.0).reshape(-1, 1))
+    out = line.read(0, 10)
+    assert np.all(out[:, 0] == 7.0)                        # 20 steps of delay: all from before t = 0
+    with pytest.raises(ValueError, match="not yet pushed"):
+        line.read(25, 10)                                  # needs steps up to 14; 0..9 are pushed
+    with pytest.raises(ValueError, match="expected step 10"):
+        line.push(11, [[1.0]])
+
+
+def test_delay_must_be_a_whole_number_of_steps():
+    with pytest.raises(ValueError, match="whole multiples"):
+        DelayLine([0.0173], DT, initial=[0.0])
+
+
+def test_long_runs_keep_what_is_needed():
+    line = DelayLine([0.04], DT, initial=[0.0], capacity=200)
+    for w0 in range(0, 100000, 30):
+        line.push(w0, np.arange(w0, w0 + 30, dtype=float).reshape(-1, 1))
+        assert np.array_equal(line.read(w0, 30)[:, 0], np.maximum(np.arange(w0, w0 + 30) - 80, 0))

@@ -1,0 +1,110 @@
+"""PyBullet's mass matrix and gravity forces against an independent Lagrangian computation of
+the planar chain, straight from Appendix A, at several postures; contact-point kinematics
+against PyBullet's own."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from scbw_body.body_model import BodyModel
+
+
+def segments(params):
+    """(mass, inertia, pitch row, com(q)) of the seven segments, written from Appendix A alone."""
+    a = params.anthropometry
+    h, m = a.h_t, a.m_t
+    mf, jf, lf, cf = a.mass_fraction, a.inertia_fraction, a.length_fraction, a.com_from_lower_end_fraction
+    L_th, L_sh = lf[1] * h, lf[2] * h
+    foot_com = np.array([(a.foot_com_from_heel_fraction - a.ankle_from_heel_fraction) * h,
+                         (a.foot_com_height_fraction - a.foot_height_fraction) * h])
+    up = lambda phi: np.array([math.sin(phi), math.cos(phi)])       # unit vector along a segment, upwards
+
+    def chain(q, leg):
+        b = 3 + 3 * leg
+        hip = np.array(q[:2])
+        ph = q[2] - q[b]
+        ps = ph - q[b + 1]
+        pf = ps - q[b + 2]
+        knee = hip - L_th * up(ph)
+        ankle = knee - L_sh * up(ps)
+        rot = np.array([[math.cos(pf), math.sin(pf)], [-math.sin(pf), math.cos(pf)]])
+        return {"thigh": hip - (L_th - cf[1] * h) * up(ph), "shank": knee - (L_sh - cf[2] * h) * up(ps),
+                "foot": ankle + rot @ foot_com}
+
+    segs = [(mf[0] * m, jf[0] * m * h * h, np.eye(9)[2], lambda q: np.array(q[:2]) + cf[0] * h * up(q[2]))]
+    for leg in range(2):
+        b = 3 + 3 * leg
+        rows = {"thigh": np.eye(9)[2] - np.eye(9)[b],
+                "shank": np.eye(9)[2] - np.eye(9)[b] - np.eye(9)[b + 1],
+                "foot": np.eye(9)[2] - np.eye(9)[b] - np.eye(9)[b + 1] - np.eye(9)[b + 2]}
+        for i, name in enumerate(("thigh", "shank", "foot")):
+            segs.append((mf[i + 1] * m, jf[i + 1] * m * h * h, rows[name],
+                         lambda q, leg=leg, name=name: chain(q, leg)[name]))
+    return segs
+
+
+def independent_M_and_G(params, q):
+    g = params.simulation.gravity
+    M = np.zeros((9, 9))
+    G = np.zeros(9)
+    eps = 1e-6
+    for mass, inertia, row, com in segments(params):
+        J = np.zeros((2, 9))
+        for k in range(9):
+            dq = np.zeros(9)
+            dq[k] = eps
+            J[:, k] = (com(np.array(q) + dq) - com(np.array(q) - dq)) / (2 * eps)
+        M += mass * J.T @ J + inertia * np.outer(row, row)
+        G += mass * g * J[1]           # generalised force that holds the segment up against gravity
+    return M, G
+
+
+POSTURES = [
+    [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.3, 0.9, 0.1, 0.4, -0.6, 0.2, -0.3, -0.1, -0.2],
+    [-1.0, 0.8, -0.3, 1.1, -1.5, 0.5, -0.2, -0.8, 0.3],
+    [2.0, 1.2, 0.7, 1.3, -0.1, 0.2, 0.7, -1.2, -0.4],
+]
+
+
+@pytest.mark.parametrize("q", POSTURES)
+def test_mass_matrix_and_gravity_agree_with_planar_lagrangian(params, q):
+    body = BodyModel(params)
+    M_pb = np.array(body.body.mass_matrix(q))
+    G_pb = np.array(body.body.gravity_forces(q))
+    M, G = independent_M_and_G(params, q)
+    assert np.max(np.abs(M_pb - M)) < 1e-6 * np.max(np.abs(M)), np.abs(M_pb - M).max()
+    assert np.max(np.abs(G_pb - G)) < 1e-6 * np.max(np.abs(G)), np.abs(G_pb - G).max()
+    assert M[0, 0] == pytest.approx(params.anthropometry.m_t * sum([0.678, 0.2, 0.094, 0.03]), rel=1e-9)
+    body.close()
+
+
+def test_contact_points_and_force_jacobian_match_pybullet(params):
+    import pybullet as pb
+
+    body = BodyModel(params)
+    c, b = body.body.client, body.body.body
+    q = POSTURES[1]
+    qd = [0.5, -0.2, 0.3, 1.0, -2.0, 0.5, 0.7, 0.4, -1.2]
+    body.body.reset(q, qd)
+    pos, vel, lev = body.kin.contact_points(q, qd)
+    for i, link in enumerate([5, 5, 8, 8]):
+        local = body.anth.foot.heel if i % 2 == 0 else body.anth.foot.toe
+        ls = pb.getLinkState(b, link, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=c)
+        R = np.array(pb.getMatrixFromQuaternion(ls[5])).reshape(3, 3)
+        p_world = np.array(ls[4]) + R @ np.array([local[0], 0.0, local[1]])
+        v_world = np.array(ls[6]) + np.cross(ls[7], p_world - np.array(ls[0]))
+        assert np.allclose(pos[i], p_world[[0, 2]], atol=1e-9)
+        assert np.allclose(vel[i], v_world[[0, 2]], atol=1e-9)
+        J_lin, _ = pb.calculateJacobian(b, link, [local[0], 0.0, local[1]], q, [0.0] * 9, [0.0] * 9,
+                                        physicsClientId=c)
+        for F in ((1.0, 0.0), (0.0, 1.0)):
+            f = np.zeros((4, 2))
+            f[i] = F
+            Q = np.zeros(9)
+            from scbw_body.kinematics import add_point_forces
+            add_point_forces(lev, f, Q)
+            assert np.allclose(Q, np.array(J_lin).T @ np.array([F[0], 0.0, F[1]]), atol=1e-9)
+    body.close()

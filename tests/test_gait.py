@@ -1,0 +1,105 @@
+"""The gait of normal walking has the features of the paper's Section 3.1, on a fresh run."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scbw_bringup import gait
+from scbw_bringup.headless import Simulation
+from scbw_bringup.run import summary_of
+from scbw_body.body_model import LEG_JOINTS_IN_Q
+
+SECONDS = 15.0
+
+
+@pytest.fixture(scope="module")
+def walk(normal_walking):
+    sim = Simulation(normal_walking)
+    sim.run(SECONDS)
+    a = sim.rec.arrays()
+    summary = summary_of(sim)
+    weight = sim.body.anth.total_mass * normal_walking.simulation.gravity
+    sim.close()
+    dt = normal_walking.simulation.dt
+    theta = a["q"][:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+    fy, fx = a["grf_y"], a["grf_x"]
+    R_t = np.stack([(fy[:, 0] + fy[:, 1]) > 0, (fy[:, 2] + fy[:, 3]) > 0], axis=1).astype(float)
+    strikes = gait.foot_strikes(R_t[:, 0], dt)
+    offs = gait.foot_offs(R_t[:, 0], dt)
+    strides = []           # last three right strides: (strike, toe-off, next strike)
+    for a0, a1 in zip(strikes[:-1], strikes[1:]):
+        o = offs[(offs > a0) & (offs < a1)]
+        if len(o) == 1:
+            strides.append((a0, int(o[0]), a1))
+    return dict(summary=summary, dt=dt, theta=theta, Fy=(fy[:, 0] + fy[:, 1]) / weight,
+                Fx=(fx[:, 0] + fx[:, 1]) / weight, strides=strides[-3:])
+
+
+def test_it_walks_without_falling(walk):
+    s = walk["summary"]
+    assert not s["fell"], s
+    assert s["strikes_alternate"]
+    assert len(walk["strides"]) == 3
+
+
+def peaks(y, min_prominence):
+    """Indices of local maxima standing at least min_prominence above the lower of the two
+    minima that separate them from higher ground."""
+    out = []
+    for k in range(1, len(y) - 1):
+        if y[k] >= y[k - 1] and y[k] > y[k + 1]:
+            left = y[:k][::-1]
+            right = y[k + 1:]
+            lh = left[np.argmax(left > y[k])] if np.any(left > y[k]) else None
+            lm = np.min(left[:np.argmax(left > y[k])]) if lh is not None else np.min(left)
+            rm = np.min(right[:np.argmax(right > y[k])]) if np.any(right > y[k]) else np.min(right)
+            if y[k] - max(lm, rm) >= min_prominence:
+                out.append(k)
+    return out
+
+
+def test_vertical_ground_reaction_has_two_peaks_per_stance(walk):
+    for a0, off, _ in walk["strides"]:
+        fy = walk["Fy"][a0:off]
+        smooth = np.convolve(fy, np.ones(20) / 20, mode="same")      # 10-ms moving average
+        p = peaks(smooth, min_prominence=0.05)
+        assert len(p) == 2, (len(p), np.round(smooth[p], 2))
+        assert p[0] < 0.5 * len(fy) < p[1]                            # loading peak, then push-off peak
+
+
+def test_horizontal_ground_reaction_brakes_then_propels(walk):
+    for a0, off, _ in walk["strides"]:
+        fx = walk["Fx"][a0:off]
+        n = len(fx)
+        assert fx[: int(0.35 * n)].mean() < -0.02                      # braking (ground pushes back)
+        assert fx[int(0.65 * n):].mean() > 0.02                        # propulsion
+
+
+def test_ankle_push_off_valley(walk):
+    for a0, off, a1 in walk["strides"]:
+        ankle = walk["theta"][a0:a1, 0, 0]
+        k_min = int(np.argmin(ankle))
+        # the deepest plantarflexion comes around toe-off, well below the stance average
+        assert abs((a0 + k_min) - off) < 0.15 * (a1 - a0)
+        assert ankle[:off - a0].mean() - ankle[k_min] > np.radians(10)
+
+
+def test_knee_flexes_a_little_in_early_stance_and_much_in_swing(walk):
+    for a0, off, a1 in walk["strides"]:
+        knee = walk["theta"][a0:a1, 0, 1]             # flexion negative
+        stance = knee[:off - a0]
+        early = stance[: int(0.4 * len(stance))]
+        swing = knee[off - a0:]
+        early_flexion = -early.min()
+        assert np.radians(3) < early_flexion < np.radians(30), np.degrees(early_flexion)
+        assert -swing.min() > np.radians(40), np.degrees(-swing.min())
+
+
+def test_runs_are_deterministic(normal_walking):
+    out = []
+    for _ in range(2):
+        sim = Simulation(normal_walking)
+        sim.run(2.0)
+        out.append(sim.rec.arrays()["q"])
+        sim.close()
+    assert np.array_equal(out[0], out[1])

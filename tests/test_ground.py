@@ -1,0 +1,87 @@
+"""Heel and toe ground reaction (Eqs. 29-31) and R_t (Eq. 12)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scbw_body.ground import Ground, contact_signal
+
+G = 9.81
+
+
+def slide_point_mass(params, push, m=40.0, dt=0.0005, seconds=0.8, ramp=0.3):
+    """A point mass resting on the ground model, pushed horizontally by a force that rises
+    to `push` N over `ramp` s (a quasi-static load); returns x(t) and the last reaction."""
+    ground = Ground(params, n_points=1)
+    pos = np.array([[0.0, -m * G / params.ground.K_gy]])        # at rest: spring carries the weight
+    vel = np.zeros((1, 2))
+    xs = []
+    for k in range(int(seconds / dt)):
+        f = ground.reaction(pos, vel)
+        acc = np.array([(f[0, 0] + push * min(k * dt / ramp, 1.0)) / m, f[0, 1] / m - G])
+        vel = vel + dt * acc
+        pos = pos + dt * vel
+        xs.append(pos[0, 0])
+    return np.array(xs), f
+
+
+def test_vertical_force_and_contact_signal(params):
+    ground = Ground(params, n_points=2)
+    f = ground.reaction(np.array([[0.0, -0.01], [0.2, 0.05]]), np.array([[0.0, -0.1], [0.0, 0.0]]))
+    assert f[0, 1] == pytest.approx(params.ground.K_gy * 0.01 + params.ground.B_gy * 0.1)   # Eq. 29
+    assert f[1].tolist() == [0.0, 0.0]                          # above ground: no force
+    f_pull = Ground(params, n_points=1).reaction(np.array([[0.0, -0.001]]), np.array([[0.0, 5.0]]))
+    assert f_pull[0, 1] == 0.0                                  # never pulls (choice C7)
+    assert contact_signal(f[0, 1], 0.0) == 1.0 and contact_signal(0.0, 0.0) == 0.0
+
+
+def test_static_friction_holds_a_loaded_point_below_mu_s(params):
+    m = 40.0
+    x, f = slide_point_mass(params, push=0.9 * params.ground.mu_s * m * G, m=m)
+    assert abs(x[-1]) < 0.05                                     # spring deflection only (Eq. 30)
+    assert abs(x[-1] - x[-200]) < 1e-4                           # and it has stopped moving
+    assert f[0, 0] == pytest.approx(-0.9 * params.ground.mu_s * m * G, rel=1e-3)
+
+
+def test_it_slips_past_mu_s_with_kinetic_friction(params):
+    m = 40.0
+    push = 1.1 * params.ground.mu_s * m * G
+    x, f = slide_point_mass(params, push=push, m=m)
+    assert x[-1] > 0.5                                           # sliding away
+    assert f[0, 0] == pytest.approx(-params.ground.mu_k * f[0, 1], rel=1e-9)   # Eq. 31
+    v = np.diff(x) / 0.0005
+    accel = np.polyfit(np.arange(len(v[-400:])) * 0.0005, v[-400:], 1)[0]
+    assert accel == pytest.approx((push - params.ground.mu_k * m * G) / m, rel=0.02)
+
+
+def test_loaded_foot_of_the_body_holds_and_slips(params):
+    """The body made rigid (its pitch and leg joints held by the test rig), standing on its flat
+    right foot with the left foot in the air, free to move horizontally and vertically; a
+    horizontal push at the foot rising over 0.1 s to 0.8 mu_s (resp. 1.5 mu_s) times the
+    weight on each point: the foot holds (resp. slips)."""
+    from conftest import locked_body
+
+    q_stand = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, -0.6, 0.0]        # left leg lifted
+    moved = {}
+    for factor in (0.8, 1.5):
+        body = locked_body(params, [0, 1], q_stand)
+        q = list(q_stand)
+        q[1] = body.anth.leg_length                                   # right sole on the ground
+        body.body.reset(q, [0.0] * 9)
+        settle = body.advance(np.zeros((2000, 2, 9)))                 # the weight comes on the foot
+        load = settle.grf_y[-1]
+        assert load[0] > 0 and load[1] > 0 and load[2] == 0 and load[3] == 0
+        assert load[:2].sum() == pytest.approx(body.anth.total_mass * G, rel=0.01)
+        push = np.zeros((4, 2))
+        push[:2, 0] = factor * params.ground.mu_s * load[:2]
+        body.external = lambda step0, n, push=push: (
+            np.minimum((step0 - 2000 + np.arange(n)) * params.simulation.dt / 0.1, 1.0)[:, None, None] * push)
+        x0 = settle.q[-1, 0]
+        s = body.advance(np.zeros((1600, 2, 9)))
+        moved[factor] = abs(s.q[-1, 0] - x0)
+        still = abs(s.q[-1, 0] - s.q[-100, 0])
+        body.close()
+        if factor < 1.0:   # it holds: only the spring of Eq. 30 gives, by push / K_gx, and it is at rest
+            assert moved[factor] == pytest.approx(push[:2, 0].sum() / (2 * params.ground.K_gx), rel=0.1)
+            assert still < 1e-4
+    assert moved[1.5] > 0.2, moved                                    # sliding on kinetic friction

@@ -1,0 +1,112 @@
+"""Parameter and scenario files: loading, validation, and the messages bad input gets."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from scbw_core.params import ParamError, load_params, load_scenario
+from scbw_core.schema import SCHEMA
+
+from conftest import ROOT, run_cli
+
+
+def test_base_file_has_every_key_and_paper_values(params):
+    for section, specs in SCHEMA.items():
+        for key in specs:
+            getattr(getattr(params, section), key)
+    # a few Appendix C values, spot-checked against the paper
+    assert params.pattern_generator.f_PG == 1.3 and params.pattern_generator.m_PG == 1.2
+    assert list(params.cerebrocerebellum.W_C) == [0, 0, 2, -5, 6, -1, 3, -1, -3]
+    assert list(params.delays.T_pr * 1000) == pytest.approx([20, 17.5, 15])
+    assert list((params.delays.T_spr + params.delays.T_sp + params.delays.T_pr) * 1000) == pytest.approx([80, 70, 60])
+    assert params.ground.K_gy == 30000 and params.ground.mu_s == 1.2
+
+
+def write(tmp_path, text, name="scenario.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("text, key, expected", [
+    ("[pattern_generator]\nf_pg = 1.3\n", "pattern_generator.f_pg", "did you mean 'f_PG'"),
+    ("[pattern_generatr]\nf_PG = 1.3\n", "pattern_generatr", "did you mean 'pattern_generator'"),
+    ('[pattern_generator]\nf_PG = "fast"\n', "pattern_generator.f_PG", "expected a number"),
+    ("[ground]\nmu_s = -1.0\n", "ground.mu_s", "expected a number >= 0"),
+    ("[delays]\nT_pr = [0.02, 0.0175]\n", "delays.T_pr", "expected a list of 3 numbers"),
+    ("[delays]\nT_pr = [0.02, 0.0175, 0.0151]\n", "delays.T_pr[2]", "whole multiple of simulation.dt"),
+    ("[simulation]\ndt = nan\n", "simulation.dt", "expected a number"),
+    ("[muscles]\nkappa_act = [0.3, 0.3]\n", "muscles.kappa_act", "expected a list of 9 numbers"),
+])
+def test_bad_scenario_values_name_file_key_and_expectation(tmp_path, text, key, expected):
+    path = write(tmp_path, text)
+    with pytest.raises(ParamError) as err:
+        load_scenario(str(path))
+    msg = str(err.value)
+    assert str(path) in msg and key in msg and expected in msg
+
+
+def test_unparsable_file(tmp_path):
+    path = write(tmp_path, "[ground\nK_gy = 3\n")
+    with pytest.raises(ParamError, match="not valid TOML"):
+        load_scenario(str(path))
+
+
+def test_base_file_missing_key_is_named(tmp_path):
+    text = (ROOT / "params" / "scbw.toml").read_text().replace("mu_k = 0.6", "")
+    path = write(tmp_path, text, "base.toml")
+    with pytest.raises(ParamError, match=r"missing key 'ground.mu_k'"):
+        load_params(path)
+
+
+def test_scenario_overrides_and_free_table(tmp_path):
+    path = write(tmp_path, '[vestibulospinal]\ntheta_tr_ref = 0.7\n[free]\n"muscles.Theta_eq[1]" = [-0.5, 0.0]\n')
+    p = load_scenario(str(path))
+    assert p.vestibulospinal.theta_tr_ref == 0.7
+    assert p.free == {"muscles.Theta_eq[1]": (-0.5, 0.0)}
+    with pytest.raises(ParamError, match="must name a single number"):
+        load_scenario(str(write(tmp_path, '[free]\n"muscles.Theta_eq" = [0, 1]\n', "b.toml")))
+
+
+def test_unknown_scenario_name_lists_known_ones():
+    with pytest.raises(ParamError, match="known scenarios: .*normal_walking"):
+        load_scenario("normal_walkin")
+
+
+def assert_clean_failure(proc, *fragments):
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout
+    for f in fragments:
+        assert f in proc.stderr, proc.stderr
+    assert proc.stdout == ""        # nothing ran, nothing was reported
+
+
+@pytest.mark.parametrize("text, fragments", [
+    ("[ground]\nmu_kk = 0.6\n", ["ground.mu_kk"]),
+    ("[ground]\nmu_k = true\n", ["ground.mu_k", "expected a number"]),
+    ("[knee_lock]\nK_k = -5.0\n", ["knee_lock.K_k", ">= 0"]),
+    ("this is = not [toml\n", ["not valid TOML"]),
+])
+def test_cli_rejects_bad_scenario_file_before_simulating(tmp_path, text, fragments):
+    path = write(tmp_path, text)
+    summary = tmp_path / "summary.json"
+    proc = run_cli("run", path, "--headless", "--duration", "5", "--summary", summary, timeout=120)
+    assert_clean_failure(proc, str(path), *fragments)
+    assert not summary.exists()
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--duration", "-3"], "--duration"),
+    (["--duration", "abc"], "--duration"),
+    (["--summary", "/no/such/dir/s.json"], "--summary"),
+])
+def test_cli_rejects_bad_command_line_values(args, fragment):
+    proc = run_cli("run", "normal_walking", "--headless", *args, timeout=120)
+    assert_clean_failure(proc, fragment)
+    assert proc.returncode == 2
+
+
+def test_cli_unknown_scenario():
+    proc = run_cli("run", "no_such_scenario", "--headless", timeout=120)
+    assert_clean_failure(proc, "unknown scenario 'no_such_scenario'", "normal_walking")

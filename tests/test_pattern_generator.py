@@ -1,0 +1,56 @@
+"""Eq. 13 and Table 2: the five pulses' on and off times, per leg."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scbw_spinal.pattern_generator import PatternGenerator
+
+# Table 2 read in cycles: pulse i is on while |phase - phi_i| < arccos(h_i) / (2 pi), h_i = cos(c_i pi)
+TABLE2 = {0: (0.38, 0.16), 1: (1.2, 0.2), 2: (0.705, 0.23), 3: (0.5275, 0.125)}
+
+
+def edges(on, phase):
+    """Phases (cycles) where a sampled on/off signal switches on and off."""
+    d = np.diff(on.astype(int))
+    return phase[1:][d == 1], phase[1:][d == -1]
+
+
+def test_pulse_on_off_times_match_table_2(params):
+    pg = PatternGenerator(params)
+    f = params.pattern_generator.f_PG
+    t = np.arange(0, 2.0 / f, 1e-5)                       # two cycles at 10 us resolution
+    u = pg.pulses(t)
+    phase_left = pg.phase(t)[:, 1]
+    for i, (phi, c) in TABLE2.items():
+        on, off = edges(u[:, 1, i] > 0, phase_left)
+        expect_on, expect_off = (phi - c / 2) % 1.0, (phi + c / 2) % 1.0
+        assert np.all(np.abs(on - expect_on) < 2e-5), (i, on, expect_on)
+        assert np.all(np.abs(off - expect_off) < 2e-5), (i, off, expect_off)
+    # the four pulses tile the cycle in the order u2, u1, u4, u3 (MODEL-NOTES), u5 fills the rest
+    intervals = sorted((iv[0][0], i) for i, iv in enumerate(pg.on_intervals()))
+    assert [i for _, i in intervals] == [1, 0, 3, 2]
+    assert [round(a, 4) for a, _ in intervals] == [0.1, 0.3, 0.465, 0.59]
+    on5 = u[:, 1, 4] > 0
+    assert np.all(on5 == ~(u[:, 1, :4] > 0).any(axis=1))   # u5 exactly when no other pulse is on
+    assert np.all(np.isin(u, [0.0, params.pattern_generator.m_PG]))
+
+
+def test_legs_are_half_a_cycle_apart(params):
+    pg = PatternGenerator(params)
+    f = params.pattern_generator.f_PG
+    t = np.arange(0, 3.0, 0.0005)
+    u = pg.pulses(t)
+    shift = int(round(0.5 / f / 0.0005))
+    # right leg at t equals left leg at t + half a period (to within one sample at the edges)
+    mismatch = np.mean(u[:-shift, 0] != u[shift:, 1])
+    assert mismatch < 0.002
+
+
+def test_W_PG_distributes_pulses_to_muscles(params):
+    pg = PatternGenerator(params)
+    u = np.zeros((1, 2, 5))
+    u[0, 0, 3] = 1.0                                       # u_PG,4 (push-off) alone
+    u_sp = pg.spinal_activation(u)
+    assert u_sp[0, 0].tolist() == pytest.approx([0, 0, 0, 0, 0, 0.4, 0, 0, 0.3])   # SO, GC
+    assert np.all(u_sp[0, 1] == 0)

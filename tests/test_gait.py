@@ -24,7 +24,7 @@ def walk(normal_walking):
     theta = a["q"][:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
     fy, fx = a["grf_y"], a["grf_x"]
     R_t = np.stack([(fy[:, 0] + fy[:, 1]) > 0, (fy[:, 2] + fy[:, 3]) > 0], axis=1).astype(float)
-    strikes = gait.foot_strikes(R_t[:, 0], dt)
+    strikes = gait.foot_strikes((fy[:, 0] > 0).astype(float), dt)
     offs = gait.foot_offs(R_t[:, 0], dt)
     strides = []           # last three right strides: (strike, toe-off, next strike)
     for a0, a1 in zip(strikes[:-1], strikes[1:]):

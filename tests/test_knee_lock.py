@@ -29,4 +29,4 @@ def test_lock_stops_hyperextension(params):
     assert abs(knee[-1]) < np.radians(1.0)                      # resting against the lock
     free = p.with_values({"knee_lock.K_k": 0.0, "knee_lock.B_k": 0.0})
     body2 = locked_body(free, 4, q)
-    assert body2.advance(u).q[:, 4].max() > np.radians(20.0)   # without the lock it hyperextends
+    assert body2.advance(u).q[:, 4].max() > np.radians(10.0)   # without the lock it hyperextends

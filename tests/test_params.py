@@ -37,7 +37,7 @@ def write(tmp_path, text, name="scenario.toml"):
     ("[delays]\nT_pr = [0.02, 0.0175]\n", "delays.T_pr", "expected a list of 3 numbers"),
     ("[delays]\nT_pr = [0.02, 0.0175, 0.0151]\n", "delays.T_pr[2]", "whole multiple of simulation.dt"),
     ("[simulation]\ndt = nan\n", "simulation.dt", "expected a number"),
-    ("[muscles]\nkappa_act = [0.3, 0.3]\n", "muscles.kappa_act", "expected a list of 9 numbers"),
+    ("[muscles]\nact_length = [0.3, 0.3]\n", "muscles.act_length", "expected a list of 9 numbers"),
 ])
 def test_bad_scenario_values_name_file_key_and_expectation(tmp_path, text, key, expected):
     path = write(tmp_path, text)

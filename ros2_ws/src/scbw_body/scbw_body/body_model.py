@@ -98,9 +98,9 @@ def obstacle_boxes(params) -> np.ndarray:
 
 
 # rows of BodyModel.mus (muscle constants, 9 columns)
-A_ANKLE, A_KNEE, A_HIP, KP, BP, KACT, BACT, KLEQ, THETA_EQ, ABG = range(10)
+A_ANKLE, A_KNEE, A_HIP, KP, BP, KACT, BACT, ACT_LEN, THETA_EQ, ABG = range(10)
 # layout of BodyModel.coeffs
-K_K, B_K, TH_MIN, TH_MAX, K_GY, B_GY, K_GX, B_GX, MU_K, MU_S, ANK_ON, ANK_MIN, ANK_MAX = range(13)
+K_K, B_K, TH_MIN, TH_MAX, K_GY, B_GY, K_GX, B_GX, MU_K, MU_S, ANK_ON, ANK_MIN, ANK_MAX, ANK_K, ANK_B = range(15)
 
 
 @njit
@@ -122,7 +122,7 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
     B_A = np.empty((2, 9))
     dl_act = np.empty((2, 9))
     for leg in range(2):
-        activation_terms(act[leg], mus[KACT], mus[BACT], mus[ABG, 0], mus[ABG, 1], mus[ABG, 2], mus[KLEQ],
+        activation_terms(act[leg], mus[KACT], mus[BACT], mus[ABG, 0], mus[ABG, 1], mus[ABG, 2], mus[ACT_LEN],
                          K_A[leg], B_A[leg], dl_act[leg])
     pos = np.empty((4, 2))
     vel = np.empty((4, 2))
@@ -151,10 +151,31 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
                                                   coeffs[TH_MIN], coeffs[TH_MAX])
         Q[b + 2] = tau[leg, 0]
         if coeffs[ANK_ON] != 0.0:   # addition A1 (switchable): ankle range limit of the form of Eq. 1
-            Q[b + 2] += knee_lock_torque(theta[leg, 0], theta_dot[leg, 0], coeffs[K_K], coeffs[B_K],
+            Q[b + 2] += knee_lock_torque(theta[leg, 0], theta_dot[leg, 0], coeffs[ANK_K], coeffs[ANK_B],
                                          coeffs[ANK_MIN], coeffs[ANK_MAX])
     add_point_forces(lev, f, Q)
     add_point_forces(lev, ext_f[i], Q)
+
+
+# A run whose generalised velocities exceed this (rad/s or m/s) has left physics behind
+# (e.g. an unstable parameter set): it ends like a fall and is flagged "diverged".
+DIVERGED_RATE = 100.0
+
+
+def fall_index(q: np.ndarray, qd: np.ndarray, params) -> tuple[int | None, bool]:
+    """(first sample where the body has fallen, diverged?) or (None, False), for samples q, qd (n, 9).
+
+    A fall: the trunk COM below simulation.fall_height (choice C18); a divergence: any
+    generalised velocity beyond DIVERGED_RATE, or a non-finite state."""
+    r = params.anthropometry.com_from_lower_end_fraction[0] * params.anthropometry.h_t
+    z_trunk = q[:, 1] + r * np.cos(q[:, 2])
+    low = np.flatnonzero(~(z_trunk >= params.simulation.fall_height))       # also catches NaN
+    wild = np.flatnonzero(~(np.abs(qd).max(axis=1) <= DIVERGED_RATE))
+    if wild.size and (not low.size or wild[0] <= low[0]):
+        return int(wild[0]), True
+    if low.size:
+        return int(low[0]), False
+    return None, False
 
 
 class BodyModel:
@@ -173,11 +194,11 @@ class BodyModel:
         k = params.knee_lock
         self.geom = np.array([[self.kin.L_th, self.kin.L_sh], self.anth.foot.heel, self.anth.foot.toe])
         pad = np.zeros(6)
-        self.mus = np.vstack([m.A_T, m.K_p, m.B_p, m.K_ACT, m.B_ACT, m.kappa_l_eq, np.r_[m.Theta_eq, pad],
+        self.mus = np.vstack([m.A_T, m.K_p, m.B_p, m.K_ACT, m.B_ACT, m.act_length, np.r_[m.Theta_eq, pad],
                               np.r_[m.alpha, m.beta, m.gamma, pad]])
         al = params.ankle_limit
         self.coeffs = np.array([k.K_k, k.B_k, k.theta_min, k.theta_max, *self.ground.coeffs,
-                                1.0 if al.enabled else 0.0, al.theta_min, al.theta_max])
+                                1.0 if al.enabled else 0.0, al.theta_min, al.theta_max, al.K, al.B])
         self.q0, self.qd0 = initial_state(params, self.kin)
         self.body.reset(self.q0, self.qd0)
         self.step = 0
@@ -214,6 +235,10 @@ class BodyModel:
             apply_and_step(Q.tolist())
         self.step += n
         return BodySamples(self.step - n, rec_y[:, :9], rec_y[:, 9:], rec_f[:, :, 0], rec_f[:, :, 1], rec_act, rec_F)
+
+    def fall_in(self, s: BodySamples) -> tuple[int | None, bool]:
+        """(index of the first sample of s where the body has fallen, diverged?) or (None, False)."""
+        return fall_index(s.q, s.qd, self.params)
 
     def _no_ext(self, n: int) -> np.ndarray:
         if getattr(self, "_zeros_ext", None) is None or self._zeros_ext.shape[0] != n:

@@ -23,16 +23,16 @@ def passive_stiffness(A_T: np.ndarray, PCA: np.ndarray, ankle_stiffness: float) 
 
 
 @njit
-def activation_terms(act, K_ACT, B_ACT, alpha, beta, gamma, kappa_l_eq, K_A, B_A, dl_act):
+def activation_terms(act, K_ACT, B_ACT, alpha, beta, gamma, act_length, K_A, B_A, dl_act):
     """Eq. 9 and the threshold shift of Eq. 8 for one leg's activations act (9,):
     K_A = K_ACT (alpha [act]_+ + beta min(gamma [act]_+, 1)), B_A likewise with B_ACT, and
-    l(act) - l_eq = kappa_act l_eq act (m), the length scale of act being choice C4."""
+    l(act) - l_eq = act_length act (m), the length scale of act being choice C4."""
     for m in range(act.shape[0]):
         a = act[m] if act[m] > 0.0 else 0.0
         g = alpha * a + beta * min(gamma * a, 1.0)
         K_A[m] = K_ACT[m] * g
         B_A[m] = B_ACT[m] * g
-        dl_act[m] = kappa_l_eq[m] * act[m]
+        dl_act[m] = act_length[m] * act[m]
 
 
 @njit
@@ -76,10 +76,9 @@ class MuscleModel:
         self.K_ACT = m.K_ACT_over_K_p * self.K_p
         self.B_ACT = m.B_ACT_over_B_p * self.B_p
         self.alpha, self.beta, self.gamma = m.alpha, m.beta, m.gamma
-        self.kappa_act = m.kappa_act
+        self.act_length = m.act_length.copy()
         self.Theta_eq = m.Theta_eq.copy()
 
-        self.kappa_l_eq = self.kappa_act * self.l_eq
 
     def activation_terms(self, act: np.ndarray):
         """K_A(act) (N/m), B_A(act) (N s/m), l(act) - l_eq (m) for activations act (..., 9)."""
@@ -88,7 +87,7 @@ class MuscleModel:
         K_A, B_A, dl_act = (np.empty_like(flat) for _ in range(3))
         for r in range(flat.shape[0]):
             activation_terms(flat[r], self.K_ACT, self.B_ACT, self.alpha, self.beta, self.gamma,
-                             self.kappa_l_eq, K_A[r], B_A[r], dl_act[r])
+                             self.act_length, K_A[r], B_A[r], dl_act[r])
         return K_A.reshape(act.shape), B_A.reshape(act.shape), dl_act.reshape(act.shape)
 
     def step(self, theta, theta_dot, act):

@@ -12,22 +12,25 @@ import os
 import sys
 
 
-def _import_pybullet_quietly():
-    """PyBullet's C extension prints its build time to stdout on import; keep stdout clean
-    (it carries JSON summaries)."""
-    sys.stdout.flush()
-    saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, 1)
-    try:
-        import pybullet
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
-    return pybullet
+class _quiet_stdout:
+    """PyBullet's C code prints its build time to stdout when it connects; keep stdout clean
+    (it carries JSON summaries) by pointing fd 1 elsewhere meanwhile."""
+
+    def __enter__(self):
+        sys.stdout.flush()
+        self.saved, self.devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+        os.dup2(self.devnull, 1)
+
+    def __exit__(self, *exc):
+        import ctypes
+        ctypes.CDLL(None).fflush(None)          # the C stdio buffer, while fd 1 still points nowhere
+        os.dup2(self.saved, 1)
+        os.close(self.saved)
+        os.close(self.devnull)
 
 
-pb = _import_pybullet_quietly()
+with _quiet_stdout():
+    import pybullet as pb
 
 from .anthropometry import Anthropometry
 from .kinematics import N_Q
@@ -35,7 +38,8 @@ from .kinematics import N_Q
 
 class PlanarBody:
     def __init__(self, anth: Anthropometry, dt: float, gravity: float):
-        self.client = pb.connect(pb.DIRECT)
+        with _quiet_stdout():
+            self.client = pb.connect(pb.DIRECT)
         c = self.client
         pb.setGravity(0.0, 0.0, -gravity, physicsClientId=c)
         pb.setPhysicsEngineParameter(fixedTimeStep=dt, numSubSteps=0, physicsClientId=c)

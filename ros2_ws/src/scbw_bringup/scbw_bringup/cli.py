@@ -62,6 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--headless", action="store_true", help="run the model in this process, without ROS")
     run.add_argument("--duration", type=positive_seconds, help="simulated seconds (default: the scenario's)")
     run.add_argument("--summary", type=output_file, help="write the run summary as JSON to this file")
+    run.add_argument("--out", type=output_file, help="MCAP recording (graph default: runs/SCENARIO-DATE-TIME.mcap; "
+                                                     "headless: none unless given)")
     run.add_argument("--quiet", action="store_true", help="no progress lines")
 
     bench = sub.add_parser("bench", help="real-time factors: headless model and bare engine loop")
@@ -85,15 +87,21 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_run(args) -> int:
     params = load_scenario(args.scenario)
     duration = args.duration or params.duration_s or 30.0
-    if not args.headless:
-        print("note: the ROS 2 graph is not built yet; running headless", file=sys.stderr)
-    from .run import run_headless
-    summary = run_headless(params, duration, progress=not args.quiet)
-    text = json.dumps(summary, indent=2)
-    if args.summary:
-        args.summary.write_text(text + "\n")
-    print(text)
-    return 0
+    code = 0
+    if args.headless:
+        from .run import run_headless
+        summary = run_headless(params, duration, progress=not args.quiet, out=args.out)
+    else:
+        import datetime
+        from .graph import run_graph
+        out = args.out or Path("runs") / f"{params.scenario_name}-{datetime.datetime.now():%Y%m%d-%H%M%S}.mcap"
+        code, summary = run_graph(args.scenario, params, duration, out, progress=not args.quiet)
+    if summary is not None:
+        text = json.dumps(summary, indent=2)
+        if args.summary:
+            args.summary.write_text(text + "\n")
+        print(text)
+    return code
 
 
 def cmd_bench(args) -> int:

@@ -3,13 +3,16 @@ from __future__ import annotations
 
 import numpy as np
 
-# A foot-strike is a rising edge of R_t (Eq. 12) after the foot was off the ground for at
-# least this long; shorter lifts (a foot chattering on the ground) are not new steps.
+# A heel strike is a rising edge of the heel's contact (F_gy^heel > 0) after the heel was off
+# the ground for at least this long; shorter lifts (a heel bouncing on the ground) are not
+# new steps. A toe-off is the foot's last contact (R_t of Eq. 12 falling) before such a swing.
 MIN_SWING_S = 0.1
 
 
-def foot_strikes(R_t: np.ndarray, dt: float, min_swing_s: float = MIN_SWING_S) -> np.ndarray:
-    """Sample indices where a foot touches down (R_t 0 -> 1 after >= min_swing_s in the air)."""
+def foot_strikes(contact: np.ndarray, dt: float, min_swing_s: float = MIN_SWING_S) -> np.ndarray:
+    """Sample indices where a contact signal rises (0 -> 1) after >= min_swing_s at 0: heel strikes
+    when given the heel's contact."""
+    R_t = contact
     R = np.asarray(R_t) > 0.5
     min_off = max(1, int(round(min_swing_s / dt)))
     strikes = []
@@ -41,6 +44,18 @@ def strikes_alternate(right: np.ndarray, left: np.ndarray) -> bool:
     return all(a[1] != b[1] for a, b in zip(events, events[1:]))
 
 
+def alternation_errors(right: np.ndarray, left: np.ndarray) -> int:
+    """Number of consecutive foot-strike pairs made by the same foot (0 for a walk)."""
+    events = sorted([(int(k), 0) for k in right] + [(int(k), 1) for k in left])
+    return sum(a[1] == b[1] for a, b in zip(events, events[1:]))
+
+
+def flight_fraction(R_t: np.ndarray) -> float:
+    """Fraction of samples with neither foot on the ground (0 for a walk)."""
+    R = np.asarray(R_t) > 0.5
+    return float(np.mean(~R[:, 0] & ~R[:, 1])) if len(R) else 0.0
+
+
 def time_normalised_cycles(signal: np.ndarray, strikes: np.ndarray, n_points: int = 101) -> np.ndarray:
     """(cycles, n_points, channels): signal (samples, channels) resampled from each strike to the next."""
     signal = np.asarray(signal, dtype=float).reshape(len(signal), -1)
@@ -62,14 +77,15 @@ def limit_cycle_rms_deg(theta: np.ndarray, strikes: np.ndarray, last: int = 5) -
     return float(np.degrees(np.sqrt(np.mean(diffs ** 2))))
 
 
-def summarise(dt: float, q: np.ndarray, theta: np.ndarray, R_t: np.ndarray, fell: bool,
+def summarise(dt: float, q: np.ndarray, theta: np.ndarray, R_t: np.ndarray, heel: np.ndarray, fell: bool,
               fall_time: float | None, speed_window_s: float = 10.0) -> dict:
-    """The gait part of a run summary (see README: summary JSON keys)."""
+    """The gait part of a run summary (see README: summary JSON keys). R_t, heel: (n, 2) foot
+    and heel contact of [right, left]."""
     n = len(q)
     duration = n * dt
     x = q[:, 0]
-    right = foot_strikes(R_t[:, 0], dt)
-    left = foot_strikes(R_t[:, 1], dt)
+    right = foot_strikes(heel[:, 0], dt)
+    left = foot_strikes(heel[:, 1], dt)
     w = min(int(round(speed_window_s / dt)), n - 1)
     mean_speed = float((x[-1] - x[-1 - w]) / (w * dt)) if w > 0 else 0.0
     t_from = duration - speed_window_s
@@ -85,5 +101,7 @@ def summarise(dt: float, q: np.ndarray, theta: np.ndarray, R_t: np.ndarray, fell
         "left_strikes": int(len(left)),
         "stride_period_s": period,
         "strikes_alternate": strikes_alternate(right, left),
+        "alternation_errors": alternation_errors(right, left),
+        "flight_fraction": flight_fraction(R_t),
         "limit_cycle_rms_deg": limit_cycle_rms_deg(theta, right),
     }

@@ -17,20 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scbw_body.body_model import BodyModel, BodySamples
+from scbw_core.delay_line import window_steps
 from scbw_spinal.spinal_cord import SpinalCord
 from scbw_supraspinal.supraspinal import Supraspinal
-
-
-# A run whose generalised velocities exceed this (rad/s or m/s) has left physics behind
-# (e.g. an unstable parameter set): it ends like a fall and is flagged "diverged".
-DIVERGED_RATE = 100.0
-
-
-def window_steps(params) -> int:
-    """N: the shortest delay on any path into the spinal cord or the supraspinal system, in steps."""
-    d, dt = params.delays, params.simulation.dt
-    delays = list(d.T_pr) + list(d.T_sp) + list(d.T_spr) + [d.T_ves, d.T_Rt]
-    return max(1, int(round(min(delays) / dt)))
 
 
 @dataclass
@@ -67,7 +56,9 @@ class Recording:
 class Simulation:
     """One SCBW run: body + spinal cord + supraspinal system, advanced window by window."""
 
-    def __init__(self, params, keep_muscles: bool = True):
+    def __init__(self, params, keep_muscles: bool = True, recorder=None):
+        """recorder: an optional scbw_core.recording.McapRecorder that receives every window's
+        messages, byte for byte those the ROS graph publishes."""
         self.params = params
         self.dt = params.simulation.dt
         self.N = window_steps(params)
@@ -75,41 +66,48 @@ class Simulation:
         s0 = self.body.initial_samples()
         self.spinal = SpinalCord(params, s0.theta[0])
         self.supra = Supraspinal(params, s0.theta[0], s0.theta_dot[0], s0.theta_tr[0], s0.theta_tr_dot[0], s0.R_t[0])
-        self.fall_height = params.simulation.fall_height
         self.window = 0
+        self.total_steps = 0          # set by run(); a window reaching it is the last
         self.fell = False
         self.diverged = False
         self.fall_time: float | None = None
         self.rec = Recording(self.dt, keep_muscles=keep_muscles)
+        self.recorder = recorder
+        if recorder is not None:
+            from .graph_io import open_channels, record_initial
+            open_channels(recorder)
+            record_initial(recorder, s0, self.dt)
 
     @property
     def t(self) -> float:
         return self.body.step * self.dt
 
     def step_window(self, n: int | None = None) -> BodySamples:
+        """One window: the neural systems always compute N samples (as the ROS nodes do, who do
+        not know where the run ends); the body integrates n <= N of them."""
         n = self.N if n is None else n
         k0 = self.body.step
-        u_desc, _ = self.supra.descending(k0, n)
+        u_desc, _ = self.supra.descending(k0, self.N)
         self.spinal.push_descending(k0, u_desc)
-        u_alpha = self.spinal.alpha_command(k0, n)
-        s = self.body.advance(u_alpha)
+        u_alpha = self.spinal.alpha_command(k0, self.N)
+        s = self.body.advance(u_alpha[:n])
         self.spinal.push_body(k0, s.theta)
         self.supra.push_body(k0, s.theta, s.theta_dot, s.theta_tr, s.theta_tr_dot, s.R_t)
-        self.rec.add(s, u_alpha, u_desc)
+        self.rec.add(s, u_alpha[:n], u_desc[:n])
         self.window += 1
-        z_trunk = s.q[:, 1] + self.body.anth.trunk.com_from_lower * np.cos(s.q[:, 2])
-        low = np.flatnonzero(~(z_trunk >= self.fall_height))       # also catches NaN
-        wild = np.flatnonzero(~(np.abs(s.qd).max(axis=1) <= DIVERGED_RATE))
-        if wild.size and (not low.size or wild[0] <= low[0]):
-            self.diverged = True
-            low = wild
-        if low.size:
-            self.fell = True
-            self.fall_time = (k0 + int(low[0])) * self.dt
+        fall, diverged = self.body.fall_in(s)
+        if fall is not None:
+            self.fell, self.diverged = True, diverged
+            self.fall_time = (k0 + fall) * self.dt
+        if self.recorder is not None:
+            from .graph_io import record_window
+            last = self.fell or self.body.step >= self.total_steps
+            record_window(self.recorder, k0, self.dt, s, u_alpha, u_desc, self.spinal.last_u_PG, self.spinal.last_u_p,
+                          last)
         return s
 
     def run(self, duration: float, progress=None, progress_every: float = 5.0) -> None:
-        total = int(round(duration / self.dt))
+        total = self.total_steps = int(round(duration / self.dt))
         t_wall0 = time.perf_counter()
         next_report = progress_every
         while self.body.step < total and not self.fell:

@@ -10,20 +10,25 @@ from . import gait
 from .headless import Simulation
 
 
-def summary_of(sim: Simulation) -> dict:
-    """The run summary (README: summary keys) of a finished Simulation."""
-    a = sim.rec.arrays()
-    q = a["q"]
+def run_summary(scenario: str, dt: float, q, grf_y, fell: bool, fall_time, diverged: bool, wall) -> dict:
+    """The run summary (README: summary keys) from a run's samples, however they were obtained
+    (a headless run's arrays or a recording)."""
     theta = q[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
-    fy = a["grf_y"]
-    R_t = contact_signal(fy[:, 0::2], fy[:, 1::2])
-    s = {"scenario": sim.params.scenario_name}
-    s.update(gait.summarise(sim.dt, q, theta, R_t, sim.fell, sim.fall_time))
-    s["diverged"] = sim.diverged
-    wall = getattr(sim, "wall_time", None)
+    R_t = contact_signal(grf_y[:, 0::2], grf_y[:, 1::2])
+    heel = (grf_y[:, 0::2] > 0.0).astype(float)
+    s = {"scenario": scenario}
+    s.update(gait.summarise(dt, q, theta, R_t, heel, fell, fall_time))
+    s["diverged"] = bool(diverged)
     s["wall_time_s"] = wall
     s["real_time_factor"] = (s["sim_duration_s"] / wall) if wall else None
     return s
+
+
+def summary_of(sim: Simulation) -> dict:
+    """The run summary of a finished headless Simulation."""
+    a = sim.rec.arrays()
+    return run_summary(sim.params.scenario_name, sim.dt, a["q"], a["grf_y"], sim.fell, sim.fall_time, sim.diverged,
+                       getattr(sim, "wall_time", None))
 
 
 def progress_line(t: float, wall: float, sim: Simulation, out=sys.stderr) -> None:
@@ -34,8 +39,15 @@ def progress_line(t: float, wall: float, sim: Simulation, out=sys.stderr) -> Non
           f"{t / wall:5.1f}x real time", file=out, flush=True)
 
 
-def run_headless(params, duration: float, progress: bool = True) -> dict:
-    sim = Simulation(params, keep_muscles=False)
+def run_headless(params, duration: float, progress: bool = True, out=None) -> dict:
+    """A headless run; with `out`, its MCAP recording (the graph's topics, byte for byte)."""
+    recorder = None
+    if out is not None:
+        from scbw_core.recording import McapRecorder
+        recorder = McapRecorder(out, library="scbw headless")
+        recorder.metadata("scbw", {"scenario": params.scenario_name, "description": params.description,
+                                   "source_files": list(params.source_files), "params": params.as_dict()})
+    sim = Simulation(params, keep_muscles=False, recorder=recorder)
     try:
         if progress:
             print(f"scbw: {params.scenario_name}, {duration:g} s simulated, headless", file=sys.stderr)
@@ -47,3 +59,23 @@ def run_headless(params, duration: float, progress: bool = True) -> dict:
         return s
     finally:
         sim.close()
+        if recorder is not None:
+            _record_final_status(recorder, sim)
+            recorder.close()
+
+
+def _record_final_status(recorder, sim) -> None:
+    """The body's last status, as the body node publishes it."""
+    from rclpy.serialization import serialize_message
+    from scbw_msgs.msg import RunStatus
+
+    st = RunStatus(node="scbw_body", step=sim.body.step)
+    t = sim.body.step * round(sim.dt * 1e9)
+    st.header.stamp.sec, st.header.stamp.nanosec = t // 1_000_000_000, t % 1_000_000_000
+    if sim.fell:
+        st.state = RunStatus.FELL
+        st.message = f"the body {'diverged (numerically)' if sim.diverged else 'fell'} at t = {sim.fall_time:.4f} s"
+    else:
+        st.state = RunStatus.FINISHED
+        st.message = f"t = {sim.t:.3f} s"
+    recorder.write("/scbw/status", serialize_message(st), t)

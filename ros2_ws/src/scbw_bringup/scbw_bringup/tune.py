@@ -22,6 +22,8 @@ def evaluate(params: Params, duration: float, target_speed: float) -> tuple[floa
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
+         + 100 x the fraction of time with both feet off the ground + 5 x each foot-strike
+           that follows one of the same foot (a walk, not hopping)
          + for a run that does not fall: 10 x |mean speed - target| (m/s) + the limit-cycle RMS
            (deg, capped at 30) + 10 x the stride period's relative mismatch with 1/f_PG
            (the gait should be entrained by the pattern generator) + 10 if strikes do not alternate.
@@ -40,6 +42,7 @@ def evaluate(params: Params, duration: float, target_speed: float) -> tuple[floa
     t_end = s["fall_time_s"] if s["fell"] else duration
     walked = min(max(s["distance_m"], 0.0), 2.0 * target_speed * t_end)   # a diverging run earns nothing
     cost = 10.0 * max(target_speed * duration - walked, 0.0) + 10.0 * (duration - t_end)
+    cost += 100.0 * s["flight_fraction"] + 5.0 * s["alternation_errors"]    # walking, not hopping
     if not s["fell"]:
         cost += 10.0 * abs(s["mean_speed_mps"] - target_speed)
         rms = s["limit_cycle_rms_deg"]
@@ -104,7 +107,7 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
 def _current(params: Params, path: str) -> float:
     from scbw_core.params import parse_path
 
-    section, key, index = parse_path(path, "free")
+    section, key, index = parse_path(path.replace("[*]", "[0]"), "free")
     v = params.values[section][key]
     for i in index:
         v = v[i]

@@ -72,3 +72,12 @@ class DelayLine:
         if idx is None:
             idx = self._index_cache[n] = (np.arange(n) * self.width)[:, None] + self._offsets[None, :]
         return self._flat.take(idx + row * self.width)
+
+
+def window_steps(params) -> int:
+    """N, the window of the run protocol: the shortest transmission delay into the spinal cord
+    or the supraspinal system, in steps. A window of N steps can be computed from what the
+    previous windows produced (docs/MODEL.md, "How a run is composed")."""
+    d, dt = params.delays, params.simulation.dt
+    delays = list(d.T_pr) + list(d.T_sp) + list(d.T_spr) + [d.T_ves, d.T_Rt]
+    return max(1, int(round(min(delays) / dt)))

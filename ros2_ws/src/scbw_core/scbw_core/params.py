@@ -11,7 +11,7 @@ A scenario is a small TOML file:
     f_PG = 1.3
 
     [free]                            # optional: parameters an optimiser may change
-    "muscles.kappa_act" = [0.05, 1.0]
+    "muscles.act_length[*]" = [0.02, 0.3]   # [*]: all entries tied to one value
     "muscles.Theta_eq[1]" = [-0.3, 0.1]
 
 Every value is checked against scbw_core.schema; any problem raises ParamError with the
@@ -88,9 +88,20 @@ class Params:
         return copy.deepcopy({s: dict(v) for s, v in self.values.items()})
 
     def with_values(self, changes: Mapping[str, Any], origin: str = "override") -> "Params":
-        """A copy with "section.key" or "section.key[i]" (or [i][j]) set; validated."""
+        """A copy with "section.key", "section.key[i]" (or [i][j]) or "section.key[*]" (every
+        entry of a vector, tied) set; validated."""
         new = self.as_dict()
         for path, value in changes.items():
+            tied = _TIED_RE.match(path)
+            if tied:
+                section, key = tied.group(1), tied.group(2)
+                parse_path(f"{section}.{key}", origin)
+                spec = SCHEMA[section][key]
+                if len(spec.shape) != 1:
+                    raise ParamError(f"{origin}: '{path}': [*] ties the entries of a vector; "
+                                     f"{section}.{key} is {spec.expectation()}")
+                new[section][key] = check_value(spec, [value] * spec.shape[0], origin, f"{section}.{key}")
+                continue
             section, key, index = parse_path(path, origin)
             if index:
                 target = new[section][key]
@@ -108,6 +119,7 @@ class Params:
 
 
 _PATH_RE = re.compile(r"^([A-Za-z_]\w*)\.([A-Za-z_]\w*)((?:\[\d+\])*)$")
+_TIED_RE = re.compile(r"^([A-Za-z_]\w*)\.([A-Za-z_]\w*)\[\*\]$")
 
 
 def parse_path(path: str, origin: str) -> tuple[str, str, tuple[int, ...]]:
@@ -257,8 +269,11 @@ def parse_free(table: Any, origin: str) -> dict[str, tuple[float, float]]:
         raise ParamError(f"{origin}: 'free' must be a table [free] of \"section.key\" = [lo, hi]")
     out = {}
     for path, bounds in table.items():
-        section, key, index = parse_path(path, origin)
+        tied = _TIED_RE.match(path)
+        section, key, index = parse_path(f"{tied.group(1)}.{tied.group(2)}" if tied else path, origin)
         spec = SCHEMA[section][key]
+        if tied and len(spec.shape) == 1:
+            index = (0,)
         if len(index) != len(spec.shape):
             raise ParamError(f"{origin}: free parameter '{path}' must name a single number "
                              f"({section}.{key} is {spec.expectation()}; add an index)")

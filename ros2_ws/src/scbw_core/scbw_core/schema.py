@@ -146,7 +146,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "B_ACT_over_B_p": num("", 0.0),
         "B_p_over_K_p": num("s", 0.0),
         "ankle_stiffness": pos("Nm/rad"),
-        "kappa_act": vec(9, "", 0.0, 10.0),
+        "act_length": vec(9, "m", 0.0, 5.0),
         "Theta_eq": vec(3, "rad", -3.2, 3.2),
     },
     "knee_lock": {
@@ -159,6 +159,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "enabled": FLAG,
         "theta_min": num("rad", -3.2, 0.0),
         "theta_max": num("rad", 0.0, 3.2),
+        "K": num("Nm/rad", 0.0),
+        "B": num("Nm s/rad", 0.0),
     },
     "ground": {
         "K_gy": pos("N/m"),
@@ -182,7 +184,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "m_PG": num("", 0.0),
         "phi": vec(4, "cycles", -10.0, 10.0),
         "h_arccos_over_pi": vec(4, "", 0.0, 1.0),
-        "leading_leg_phase": num("cycles", 0.0, 1.0),
+        "leading_leg_phase": num("cycles", -1.0, 2.0),
         "W_PG": mat(5, 9, "", -10.0, 10.0),
     },
     "reflex": {
@@ -212,6 +214,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
     },
     "motoneuron": {
         "rectify": FLAG,
+        "u_max": pos(""),
     },
     "initial_state": {
         "theta_right": vec(3, "rad", -3.2, 3.2),

@@ -26,8 +26,12 @@ class SpinalCord:
         self.theta_pr = DelayLine(np.tile(d.T_pr, 2), self.dt, np.ravel(theta0))       # Eq. 15
         self.u_desc = DelayLine(np.tile(self.T_sp_muscle, 2), self.dt, np.zeros(18))  # Eq. 25
         self.rectify = params.motoneuron.rectify
+        self.u_max = params.motoneuron.u_max
         self.pulses: list[VoluntaryPulse] = []
         self._voluntary_line: DelayLine | None = None   # u_p and theta_th overrides, delayed by T_sp
+        # the last window's pattern (n, 2, 5) and cortical voluntary pulse (n, 2), for recording
+        self.last_u_PG = np.zeros((0, 2, 5))
+        self.last_u_p = np.zeros((0, 2))
 
     def add_pulse(self, pulse: VoluntaryPulse) -> None:
         self.pulses.append(pulse)
@@ -47,6 +51,7 @@ class SpinalCord:
         t_end = t[-1]
         horizon = float(self.T_sp.max())
         self.pulses = [p for p in self.pulses if p.onset + p.duration + horizon >= t[0]]
+        self.last_u_p = np.zeros((n, 2))
         if not self.pulses and self._voluntary_line is None:
             return 0.0, None
         if self._voluntary_line is None:
@@ -56,6 +61,8 @@ class SpinalCord:
         for p in self.pulses:
             on = p.u_p(t)
             cortex[:, :18] += on[:, None] * p.weights().reshape(1, 18)
+            for leg in p.W_V:
+                self.last_u_p[:, LEG_INDEX[leg]] += on
             for leg, th in p.theta_th.items():
                 cols = slice(18 + 3 * LEG_INDEX[leg], 21 + 3 * LEG_INDEX[leg])
                 cortex[on != 0, cols] = np.asarray(th) - self.reflex.theta_th
@@ -69,10 +76,12 @@ class SpinalCord:
     def alpha_command(self, step0: int, n: int) -> np.ndarray:
         """u_alpha (n, 2, 9) for steps step0 .. step0 + n - 1 (Eqs. 26, 28)."""
         t = (step0 + np.arange(n)) * self.dt
-        u_SP = self.pg.spinal_activation(self.pg.pulses(t))                                  # Eq. 14
+        self.last_u_PG = self.pg.pulses(t)                                                   # Eq. 13
+        u_SP = self.pg.spinal_activation(self.last_u_PG)                                     # Eq. 14
         theta_hat = self.theta_pr.read(step0, n).reshape(n, 2, 3)
         u_v, theta_th = self._voluntary(step0, n, t)                                         # Eq. 27
         u_reflex = self.reflex.command(theta_hat, theta_th)                                   # Eq. 15
         u_desc = self.u_desc.read(step0, n).reshape(n, 2, 9)                                  # Eq. 25
         u_alpha = u_desc + u_SP + u_reflex + u_v                                              # Eq. 28
-        return np.maximum(u_alpha, 0.0) if self.rectify else u_alpha
+        # motoneuron output: non-negative and saturating (choice C15)
+        return np.clip(u_alpha, 0.0 if self.rectify else -self.u_max, self.u_max)

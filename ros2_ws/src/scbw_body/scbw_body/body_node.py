@@ -1,0 +1,104 @@
+"""The body node: PyBullet body, muscles and ground (scbw_body.body_model.BodyModel).
+
+Owns simulated time. Publishes the initial state, then for every window the body state,
+muscle state and /clock; it takes the spinal node's alpha-motor commands for a window before
+integrating it. Alone (e.g. on another machine of the ROS domain):
+
+    python -m scbw_body.body_node --scenario normal_walking [--duration S] [--ros-args ...]
+"""
+from __future__ import annotations
+
+import sys
+
+from scbw_core import cdr
+from scbw_core import messages as M
+from scbw_core.delay_line import window_steps
+from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, PeerGone, ScbwNode,
+                                   linger, load_or_exit, node_arguments, run_node, spin_until)
+
+from .body_model import BodyModel
+
+EXIT_FELL = 3
+
+
+class BodyNode(ScbwNode):
+    def __init__(self, params, duration: float, with_recorder: bool):
+        peers = ["scbw_spinal", "scbw_supraspinal"] + (["scbw_recorder"] if with_recorder else [])
+        super().__init__("scbw_body", peers)
+        from rosgraph_msgs.msg import Clock
+        from scbw_msgs.msg import BodyState, MuscleCommand, MuscleState
+
+        self.params = params
+        self.dt = params.simulation.dt
+        self.dt_ns = M.dt_ns_of(self.dt)
+        self.N = window_steps(params)
+        self.total = int(round(duration / self.dt))
+        self.model = BodyModel(params)
+        self.commands: dict[int, bytes] = {}
+        self.initial_pub = self.create_publisher(BodyState, "/scbw/initial_state", QOS_LATCHED)
+        self.state_pub = self.create_publisher(BodyState, "/scbw/body_state", QOS_STREAM)
+        self.muscle_pub = self.create_publisher(MuscleState, "/scbw/muscle_state", QOS_STREAM)
+        self.clock_pub = self.create_publisher(Clock, "/clock", QOS_STREAM)
+        self.create_subscription(MuscleCommand, "/scbw/u_alpha", self._on_u_alpha, QOS_STREAM, raw=True)
+        self.expect = {self.state_pub: 2 + with_recorder, self.muscle_pub: int(with_recorder),
+                       self.clock_pub: int(with_recorder)}
+
+    def _on_u_alpha(self, data: bytes) -> None:
+        try:
+            first = cdr.decode(cdr.MUSCLE_COMMAND, data)["first_step"]
+        except cdr.CdrError as exc:
+            self.get_logger().error(f"malformed u_alpha window ignored: {exc}")
+            return
+        self.commands[first] = data
+
+    def run(self, executor) -> int:
+        self.status(self._RunStatus.STARTING, f"waiting for {', '.join(self.peers)}")
+        spin_until(self, executor, lambda: self.matched(self.expect, {"/scbw/u_alpha": 1})
+                   and all(p in self.last_seen for p in self.peers))
+        s0 = self.model.initial_samples()
+        self.initial_pub.publish(M.body_state_bytes(0, self.dt, s0.q, s0.qd, s0.grf_x, s0.grf_y, s0.R_t))
+        self.status(self._RunStatus.RUNNING, f"{self.total} steps of {self.dt} s, windows of {self.N}")
+        while self.model.step < self.total:
+            k0 = self.model.step
+            n = min(self.N, self.total - k0)
+            if not spin_until(self, executor, lambda: k0 in self.commands):
+                return EXIT_FAILED
+            u = cdr.muscle_values(cdr.decode(cdr.MUSCLE_COMMAND, self.commands.pop(k0))["samples"])
+            if len(u) < n:
+                self.status(self._RunStatus.FAILED, f"u_alpha window at step {k0} has {len(u)} samples, expected {n}")
+                return EXIT_FAILED
+            s = self.model.advance(u[:n])             # the last window may be shorter than N
+            self.step = self.model.step
+            t = k0 * self.dt_ns
+            fall, diverged = self.model.fall_in(s)
+            last = fall is not None or self.model.step >= self.total
+            self.state_pub.publish(M.body_state_bytes(k0, self.dt, s.q, s.qd, s.grf_x, s.grf_y, s.R_t, last))
+            self.muscle_pub.publish(M.muscle_state_bytes(k0, self.dt, s.act, s.force))
+            self.clock_pub.publish(M.clock_bytes(t))
+            if fall is not None:
+                what = "diverged (numerically)" if diverged else "fell"
+                self.status(self._RunStatus.FELL, f"the body {what} at t = {(k0 + fall) * self.dt:.4f} s")
+                return EXIT_FELL
+        self.status(self._RunStatus.FINISHED, f"t = {self.model.step * self.dt:.3f} s")
+        return EXIT_OK
+
+
+def main(argv=None) -> int:
+    args = node_arguments("scbw_body", argv)
+    params = load_or_exit(args.scenario, "scbw_body")
+    duration = args.duration or params.duration_s or 30.0
+
+    def work(node, executor):
+        try:
+            code = node.run(executor)
+        except PeerGone as exc:
+            node.status(node._RunStatus.FAILED, f"stopped answering: {exc}")
+            code = EXIT_FAILED
+        linger(node, executor)
+        return code
+
+    return run_node(lambda: BodyNode(params, duration, not args.no_recorder), work)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,179 @@
+"""What every SCBW ROS node shares: command line, QoS, status, heartbeats and the watch on
+its peers. The nodes themselves (scbw_body.body_node, scbw_spinal.spinal_node,
+scbw_supraspinal.supraspinal_node, scbw_bringup.recorder_node) are thin adapters around
+the model objects.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+
+from .params import ParamError, load_scenario
+
+# every window matters: reliable, keep everything until delivered
+QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+# the initial state reaches nodes that start later
+QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+HEARTBEAT_PERIOD_S = 0.25       # wall clock
+PEER_TIMEOUT_S = 1.5            # a peer silent this long (wall clock) is declared gone
+STARTUP_TIMEOUT_S = 60.0        # how long to wait for peers to appear at start
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def node_arguments(prog: str, argv=None, extra=None) -> argparse.Namespace:
+    """Our arguments (ROS arguments after --ros-args are left to rclpy)."""
+    ap = argparse.ArgumentParser(prog=prog)
+    ap.add_argument("--scenario", default="normal_walking", help="scenario name or file")
+    ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
+    ap.add_argument("--no-recorder", action="store_true", help="do not wait for a recorder")
+    if extra:
+        extra(ap)
+    args = ap.parse_args(remove_ros_args(sys.argv if argv is None else argv)[1:])
+    if args.duration is not None and not args.duration > 0:
+        ap.error(f"--duration: expected a number of seconds > 0, got {args.duration}")
+    return args
+
+
+def load_or_exit(name_or_path: str, prog: str):
+    try:
+        return load_scenario(name_or_path)
+    except ParamError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+
+
+class PeerGone(RuntimeError):
+    """A node this one depends on stopped answering."""
+
+
+class ScbwNode(Node):
+    """A node with a status publisher, a heartbeat and a watch on the peers it needs."""
+
+    def __init__(self, name: str, peers: list[str]):
+        super().__init__(name)
+        from scbw_msgs.msg import RunStatus
+
+        self._RunStatus = RunStatus
+        self.peers = list(peers)
+        self.last_seen: dict[str, float] = {}
+        self.final_status = None            # the body's last word, when it comes
+        self.step = 0                       # the simulation step this node has reached
+        self.dt_ns = 500_000
+        self.status_pub = self.create_publisher(RunStatus, "/scbw/status", QOS_STREAM)
+        self.heartbeat_pub = self.create_publisher(RunStatus, "/scbw/heartbeat", QOS_STREAM)
+        self.create_subscription(RunStatus, "/scbw/heartbeat", self._on_heartbeat, QOS_STREAM)
+        self.create_subscription(RunStatus, "/scbw/status", self._on_status, QOS_STREAM)
+        self.create_timer(HEARTBEAT_PERIOD_S, self._beat)
+        self.started = time.monotonic()
+
+    # --- status and liveness -------------------------------------------------------------
+    def _stamp(self, msg):
+        t = self.step * self.dt_ns
+        msg.header.stamp.sec, msg.header.stamp.nanosec = t // 1_000_000_000, t % 1_000_000_000
+
+    def status(self, state: int, message: str = "") -> None:
+        msg = self._RunStatus(node=self.get_name(), state=state, step=self.step, message=message)
+        self._stamp(msg)
+        self.status_pub.publish(msg)
+        level = self.get_logger().error if state in (msg.FAILED, msg.PULSE_REJECTED) else self.get_logger().info
+        level(f"{['starting', 'running', 'finished', 'fell', 'failed', 'pulse accepted', 'pulse rejected'][state]}"
+              f"{': ' + message if message else ''}")
+
+    def _beat(self) -> None:
+        msg = self._RunStatus(node=self.get_name(), state=self._RunStatus.RUNNING, step=self.step)
+        self._stamp(msg)
+        self.heartbeat_pub.publish(msg)
+
+    def _on_heartbeat(self, msg) -> None:
+        self.last_seen[msg.node] = time.monotonic()
+
+    def _on_status(self, msg) -> None:
+        self.last_seen[msg.node] = time.monotonic()
+        if msg.node == "scbw_body" and msg.state in (msg.FINISHED, msg.FELL, msg.FAILED):
+            self.final_status = msg
+        elif msg.state == msg.FAILED and self.final_status is None:
+            self.final_status = msg
+
+    def missing_peers(self) -> list[str]:
+        """Peers not heard from within PEER_TIMEOUT_S (or never, after STARTUP_TIMEOUT_S)."""
+        now = time.monotonic()
+        gone = []
+        for p in self.peers:
+            seen = self.last_seen.get(p)
+            if seen is None:
+                if now - self.started > STARTUP_TIMEOUT_S:
+                    gone.append(p)
+            elif now - seen > PEER_TIMEOUT_S:
+                gone.append(p)
+        return gone
+
+    def check_peers(self) -> None:
+        gone = self.missing_peers()
+        if gone:
+            raise PeerGone(", ".join(gone))
+
+    # --- matching ---------------------------------------------------------------------------
+    def matched(self, publishers: dict, subscriptions: dict) -> bool:
+        """True when each publisher has at least the given number of subscribers and each
+        subscribed topic at least the given number of publishers."""
+        return (all(pub.get_subscription_count() >= n for pub, n in publishers.items())
+                and all(self.count_publishers(topic) >= n for topic, n in subscriptions.items()))
+
+
+def spin_until(node: ScbwNode, executor, condition, timeout_s: float | None = None) -> bool:
+    """Spin until condition() holds; raises PeerGone if a peer disappears meanwhile."""
+    t0 = time.monotonic()
+    while not condition():
+        executor.spin_once(timeout_sec=0.02)
+        node.check_peers()
+        if node.final_status is not None and node.final_status.node != node.get_name():
+            return False
+        if timeout_s is not None and time.monotonic() - t0 > timeout_s:
+            return False
+    return True
+
+
+def linger(node, executor, seconds: float = 0.5) -> None:
+    """Keep serving for a moment so the last messages reach their subscribers."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        executor.spin_once(timeout_sec=0.02)
+
+
+def run_node(make_node, work) -> int:
+    """rclpy boilerplate: init, build, run `work(node, executor)` (returns an exit code), clean up;
+    Ctrl-C and SIGTERM end it cleanly."""
+    import signal
+
+    rclpy.init()
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    node = None
+    code = EXIT_FAILED
+    try:
+        node = make_node()
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        code = work(node, executor)
+    except KeyboardInterrupt:
+        code = EXIT_INTERRUPTED
+        if node is not None:
+            try:
+                node.status(node._RunStatus.FAILED, "interrupted")
+            except Exception:
+                pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code

@@ -1,6 +1,8 @@
 """The `scbw` command line (scripts/scbw wraps it after setting up the environment).
 
-    scbw run [SCENARIO] --headless [--duration S] [--summary FILE.json]
+    scbw run [SCENARIO] [--headless] [--duration S] [--summary FILE.json] [--out FILE.mcap]
+    scbw pulse --preset kick|step_over [--at SIM_TIME]   (or --leg, --weights, --duration)
+    scbw replay FILE [--rate R] [--topics ...]
     scbw bench [--json FILE] [--duration S]
     scbw tune SCENARIO [--duration S] [--generations G] [--popsize P] [--out FILE.json]
 
@@ -71,6 +73,27 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--duration", type=positive_seconds, default=10.0, help="simulated seconds per measurement")
     bench.add_argument("--repeats", type=positive_int, default=3, help="alternating measurements of each (median)")
 
+    pulse = sub.add_parser("pulse", help="send a voluntary pulse into a running graph")
+    pulse.add_argument("--preset", choices=["kick", "step_over"], help="the paper's kick or stepping-over pulse")
+    pulse.add_argument("--leg", help="right or left (custom pulse)")
+    pulse.add_argument("--weights", help="W_V: nine comma-separated weights, Table 1 order (custom pulse)")
+    pulse.add_argument("--duration", type=float, help="s")
+    pulse.add_argument("--amplitude", type=float, help="u_p while on (default m_PG)")
+    pulse.add_argument("--at", type=float, help="simulated onset time, s (default: see scbw pulse --help)")
+    pulse.add_argument("--threshold", help="theta_th ankle,knee,hip of the leg while on (custom pulse)")
+    pulse.add_argument("--scenario", default=DEFAULT_SCENARIO, help="the running graph's scenario (for presets)")
+    pulse.add_argument("--id", help="a name for the pulse, echoed in the status")
+    pulse.add_argument("--allow-malformed", action="store_true",
+                       help="send NaN or non-positive values unchecked (to test the spinal node's checks)")
+
+    replay = sub.add_parser("replay", help="republish a recording with its timing")
+    replay.add_argument("file", type=Path)
+    replay.add_argument("--rate", type=float, default=1.0, help="times real time (default 1)")
+    replay.add_argument("--topics", nargs="+", help="only these topics")
+    replay.add_argument("--quiet", action="store_true")
+    replay.add_argument("--wait-for-subscribers", action="store_true",
+                        help="start only when every replayed topic has a subscriber (at most 20 s)")
+
     tune = sub.add_parser("tune", help="fit the scenario's [free] parameters with CMA-ES")
     tune.add_argument("scenario", help="scenario name or file with a [free] table")
     tune.add_argument("--duration", type=positive_seconds, default=10.0)
@@ -114,6 +137,41 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_pulse(args) -> int:
+    from .pulse import PulseArgumentError, check_cli_values, send
+    params = load_scenario(args.scenario)
+    try:
+        check_cli_values(args)
+        if not args.preset and (args.leg is None or args.weights is None or args.duration is None):
+            raise PulseArgumentError("give --preset kick|step_over, or --leg, --weights and --duration")
+        if args.leg is not None and args.leg not in ("right", "left"):
+            raise PulseArgumentError(f"--leg: expected 'right' or 'left', got '{args.leg}'")
+        if args.weights is not None:
+            from .pulse import numbers
+            numbers(args.weights, 9, "--weights")
+        if args.threshold is not None:
+            from .pulse import numbers
+            numbers(args.threshold, 3, "--threshold")
+    except PulseArgumentError as exc:
+        print(f"scbw pulse: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return send(args, params)
+
+
+def cmd_replay(args) -> int:
+    from .reading import RecordingError
+    from .replay import replay
+    if not (math.isfinite(args.rate) and args.rate > 0):
+        print(f"scbw replay: error: --rate: expected a number > 0, got {args.rate}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return replay(args.file, args.rate, args.topics, progress=not args.quiet,
+                      wait_for_subscribers=args.wait_for_subscribers)
+    except RecordingError as exc:
+        print(f"scbw replay: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
 def cmd_tune(args) -> int:
     params = load_scenario(args.scenario)
     if not params.free:
@@ -128,13 +186,17 @@ def cmd_tune(args) -> int:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return {"run": cmd_run, "bench": cmd_bench, "tune": cmd_tune}[args.command](args)
+        return {"run": cmd_run, "bench": cmd_bench, "tune": cmd_tune, "pulse": cmd_pulse,
+                "replay": cmd_replay}[args.command](args)
     except ParamError as exc:
         print(f"scbw: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("scbw: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:            # e.g. piped into `head`
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

@@ -55,8 +55,9 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
     try:
         for name, module in NODES:
             extra = ["--out", str(out)] if name == "scbw_recorder" else []
+            # the nodes' output goes to stderr: stdout carries only the summary
             procs[name] = subprocess.Popen([sys.executable, "-m", module, *common, *extra], env=env,
-                                           start_new_session=True)
+                                           stdout=sys.stderr, start_new_session=True)
         if progress:
             print(f"scbw: {params.scenario_name}, {duration:g} s simulated, graph of {len(NODES)} processes, "
                   f"recording to {out}", file=sys.stderr)

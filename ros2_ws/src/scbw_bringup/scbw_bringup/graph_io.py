@@ -6,9 +6,10 @@ from scbw_core import messages as M
 from scbw_core.recording import McapRecorder, qos_yaml
 from scbw_core.topics import TOPICS
 
-QOS = {t.name: qos_yaml(durability="transient_local" if t.name == "/scbw/initial_state" else "volatile",
-                        history="keep_last" if t.name == "/scbw/initial_state" else "keep_all",
-                        depth=1 if t.name == "/scbw/initial_state" else 0) for t in TOPICS}
+LATCHED_DEPTH = {"/scbw/initial_state": 1, "/scbw/status": 100}     # transient local, keep last N
+QOS = {t.name: qos_yaml(durability="transient_local" if t.name in LATCHED_DEPTH else "volatile",
+                        history="keep_last" if t.name in LATCHED_DEPTH else "keep_all",
+                        depth=LATCHED_DEPTH.get(t.name, 0)) for t in TOPICS}
 
 
 def open_channels(rec: McapRecorder) -> None:

@@ -64,7 +64,7 @@ class Simulation:
         self.N = window_steps(params)
         self.body = BodyModel(params)
         s0 = self.body.initial_samples()
-        self.spinal = SpinalCord(params, s0.theta[0])
+        self.spinal = SpinalCord(params, s0.theta[0], s0.R_t[0])
         self.supra = Supraspinal(params, s0.theta[0], s0.theta_dot[0], s0.theta_tr[0], s0.theta_tr_dot[0], s0.R_t[0])
         self.window = 0
         self.total_steps = 0          # set by run(); a window reaching it is the last
@@ -91,7 +91,7 @@ class Simulation:
         self.spinal.push_descending(k0, u_desc)
         u_alpha = self.spinal.alpha_command(k0, self.N)
         s = self.body.advance(u_alpha[:n])
-        self.spinal.push_body(k0, s.theta)
+        self.spinal.push_body(k0, s.theta, s.R_t)
         self.supra.push_body(k0, s.theta, s.theta_dot, s.theta_tr, s.theta_tr_dot, s.R_t)
         self.rec.add(s, u_alpha[:n], u_desc[:n])
         self.window += 1

@@ -10,6 +10,7 @@ import sys
 import time
 
 import rclpy
+import rclpy.executors
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
@@ -19,6 +20,9 @@ from .params import ParamError, load_scenario
 # every window matters: reliable, keep everything until delivered
 QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+# statuses: the last ones reach a tool that starts listening late (e.g. `scbw pulse`)
+QOS_STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # the initial state reaches nodes that start later
 QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -69,7 +73,7 @@ class ScbwNode(Node):
         self.final_status = None            # the body's last word, when it comes
         self.step = 0                       # the simulation step this node has reached
         self.dt_ns = 500_000
-        self.status_pub = self.create_publisher(RunStatus, "/scbw/status", QOS_STREAM)
+        self.status_pub = self.create_publisher(RunStatus, "/scbw/status", QOS_STATUS)
         self.heartbeat_pub = self.create_publisher(RunStatus, "/scbw/heartbeat", QOS_STREAM)
         self.create_subscription(RunStatus, "/scbw/heartbeat", self._on_heartbeat, QOS_STREAM)
         self.create_subscription(RunStatus, "/scbw/status", self._on_status, QOS_STREAM)
@@ -85,9 +89,12 @@ class ScbwNode(Node):
         msg = self._RunStatus(node=self.get_name(), state=state, step=self.step, message=message)
         self._stamp(msg)
         self.status_pub.publish(msg)
-        level = self.get_logger().error if state in (msg.FAILED, msg.PULSE_REJECTED) else self.get_logger().info
-        level(f"{['starting', 'running', 'finished', 'fell', 'failed', 'pulse accepted', 'pulse rejected'][state]}"
-              f"{': ' + message if message else ''}")
+        text = (f"{['starting', 'running', 'finished', 'fell', 'failed', 'pulse accepted', 'pulse rejected'][state]}"
+                f"{': ' + message if message else ''}")
+        if state in (msg.FAILED, msg.PULSE_REJECTED):   # one call site per severity (rclpy requires it)
+            self.get_logger().error(text)
+        else:
+            self.get_logger().info(text)
 
     def _beat(self) -> None:
         msg = self._RunStatus(node=self.get_name(), state=self._RunStatus.RUNNING, step=self.step)
@@ -164,7 +171,7 @@ def run_node(make_node, work) -> int:
         executor = rclpy.executors.SingleThreadedExecutor()
         executor.add_node(node)
         code = work(node, executor)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         code = EXIT_INTERRUPTED
         if node is not None:
             try:

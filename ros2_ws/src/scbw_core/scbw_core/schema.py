@@ -185,6 +185,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "phi": vec(4, "cycles", -10.0, 10.0),
         "h_arccos_over_pi": vec(4, "", 0.0, 1.0),
         "leading_leg_phase": num("cycles", -1.0, 2.0),
+        "reset_on_contact": FLAG,
+        "reset_phase": num("cycles", -1.0, 2.0),
         "W_PG": mat(5, 9, "", -10.0, 10.0),
     },
     "reflex": {

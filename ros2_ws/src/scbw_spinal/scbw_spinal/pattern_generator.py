@@ -14,12 +14,15 @@ def pattern_pulses(t, f_PG, m_PG, leg_phase0, phi, h, u_PG):
 
     u_PG,i = m_PG 1[cos(2 pi (f_PG t + s_leg - phi_i)) - h_i]_+ for i = 1..4 (phi_i in
     cycles, choice C11; s_leg the leg's phase at t = 0), u_PG,5 = m_PG 1[1 - sum_i u_PG,i]_+.
+    leg_phase0 may be (legs,) or, per sample, (n, legs).
     """
+    per_sample = leg_phase0.ndim == 2
     for k in range(t.shape[0]):
-        for leg in range(leg_phase0.shape[0]):
+        for leg in range(leg_phase0.shape[-1]):
+            s0 = leg_phase0[k, leg] if per_sample else leg_phase0[leg]
             total = 0.0
             for i in range(4):
-                on = math.cos(2.0 * math.pi * (f_PG * t[k] + leg_phase0[leg] - phi[i])) - h[i] > 0.0
+                on = math.cos(2.0 * math.pi * (f_PG * t[k] + s0 - phi[i])) - h[i] > 0.0
                 u_PG[k, leg, i] = m_PG if on else 0.0
                 total += u_PG[k, leg, i]
             u_PG[k, leg, 4] = m_PG if 1.0 - total > 0.0 else 0.0
@@ -32,6 +35,8 @@ class PatternGenerator:
     def __init__(self, params):
         pg = params.pattern_generator
         self.f_PG, self.m_PG = pg.f_PG, pg.m_PG
+        self.reset_on_contact = pg.reset_on_contact          # addition A2 (switchable)
+        self.reset_phase = pg.reset_phase
         self.phi = pg.phi.copy()
         self.h = np.cos(np.pi * pg.h_arccos_over_pi)
         self.leg_phase0 = np.array([pg.leading_leg_phase + 0.5, pg.leading_leg_phase])  # [right, left]
@@ -42,12 +47,40 @@ class PatternGenerator:
         t = np.asarray(t, dtype=float).reshape(-1, 1)
         return np.mod(self.f_PG * t + self.leg_phase0, 1.0)
 
-    def pulses(self, t) -> np.ndarray:
-        """u_PG (n, 2, 5) at times t (s): Eq. 13."""
+    def pulses(self, t, contact=None) -> np.ndarray:
+        """u_PG (n, 2, 5) at times t (s): Eq. 13.
+
+        With reset_on_contact (addition A2) and the afferent contact signals `contact` (n, 2)
+        of the same samples, a leg's phase restarts at reset_phase where its contact rises
+        (touch-down); the rhythm keeps f_PG in between."""
         t = np.ascontiguousarray(np.atleast_1d(t), dtype=float)
         u = np.empty((t.shape[0], 2, 5))
-        pattern_pulses(t, self.f_PG, self.m_PG, self.leg_phase0, self.phi, self.h, u)
+        phase0 = self.leg_phase0
+        if self.reset_on_contact and contact is not None:
+            phase0 = self._reset_phases(t, contact)
+        pattern_pulses(t, self.f_PG, self.m_PG, np.ascontiguousarray(phase0), self.phi, self.h, u)
         return u
+
+    def _reset_phases(self, t, contact) -> np.ndarray:
+        """Per-sample leg_phase0 (n, 2) after the resets at touch-downs; remembers the last."""
+        if not hasattr(self, "_last_contact"):
+            self._last_contact = np.asarray(contact[0], dtype=float).copy()
+            self._last_reset = np.full(2, -np.inf)
+        out = np.empty((len(t), 2))
+        s0 = self.leg_phase0.copy()
+        prev = self._last_contact
+        for k in range(len(t)):
+            for leg in range(2):
+                # a touch-down at least half a cycle after the last reset (a chattering foot is one step)
+                if (contact[k, leg] > 0.5 and prev[leg] <= 0.5
+                        and self.f_PG * (t[k] - self._last_reset[leg]) >= 0.5):
+                    s0[leg] = self.reset_phase - self.f_PG * t[k]
+                    self._last_reset[leg] = t[k]
+            out[k] = s0
+            prev = contact[k]
+        self.leg_phase0 = s0
+        self._last_contact = np.asarray(prev, dtype=float).copy()
+        return out
 
     def spinal_activation(self, u_PG: np.ndarray) -> np.ndarray:
         """u_SP = W_PG u_PG (Eq. 14): (n, 2, 9) from (n, 2, 5)."""

@@ -14,8 +14,9 @@ from .voluntary import LEG_INDEX, VoluntaryPulse
 
 
 class SpinalCord:
-    def __init__(self, params, theta0: np.ndarray):
-        """theta0: (2, 3) joint angles at t = 0 (the history the T_pr delay lines start with)."""
+    def __init__(self, params, theta0: np.ndarray, R_t0=None):
+        """theta0: (2, 3) joint angles and R_t0 (2,) foot contacts at t = 0 (the history the
+        T_pr delay lines start with)."""
         self.dt = params.simulation.dt
         self.pg = PatternGenerator(params)
         self.reflex = SegmentalReflex(params)
@@ -24,6 +25,8 @@ class SpinalCord:
         self.T_sp = d.T_sp.copy()
         self.T_sp_muscle = d.T_sp[self.muscle_joint]                                  # (9,) per muscle
         self.theta_pr = DelayLine(np.tile(d.T_pr, 2), self.dt, np.ravel(theta0))       # Eq. 15
+        # foot contact R_t reaching the spinal cord (addition A2 only), at the ankle's T_pr
+        self.contact_pr = DelayLine([d.T_pr[0]] * 2, self.dt, np.zeros(2) if R_t0 is None else np.ravel(R_t0))
         self.u_desc = DelayLine(np.tile(self.T_sp_muscle, 2), self.dt, np.zeros(18))  # Eq. 25
         self.rectify = params.motoneuron.rectify
         self.u_max = params.motoneuron.u_max
@@ -36,9 +39,10 @@ class SpinalCord:
     def add_pulse(self, pulse: VoluntaryPulse) -> None:
         self.pulses.append(pulse)
 
-    def push_body(self, step0: int, theta: np.ndarray) -> None:
-        """Joint angles (n, 2, 3) of the body's steps step0.. as they arrive."""
+    def push_body(self, step0: int, theta: np.ndarray, R_t: np.ndarray) -> None:
+        """Joint angles (n, 2, 3) and foot contacts (n, 2) of the body's steps step0.. as they arrive."""
         self.theta_pr.push(step0, theta.reshape(theta.shape[0], 6))
+        self.contact_pr.push(step0, R_t)
 
     def push_descending(self, step0: int, u_desc: np.ndarray) -> None:
         """Undelayed supraspinal output u_d + u_ves (n, 2, 9) of steps step0.."""
@@ -76,7 +80,8 @@ class SpinalCord:
     def alpha_command(self, step0: int, n: int) -> np.ndarray:
         """u_alpha (n, 2, 9) for steps step0 .. step0 + n - 1 (Eqs. 26, 28)."""
         t = (step0 + np.arange(n)) * self.dt
-        self.last_u_PG = self.pg.pulses(t)                                                   # Eq. 13
+        contact = self.contact_pr.read(step0, n) if self.pg.reset_on_contact else None
+        self.last_u_PG = self.pg.pulses(t, contact)                                          # Eq. 13
         u_SP = self.pg.spinal_activation(self.last_u_PG)                                     # Eq. 14
         theta_hat = self.theta_pr.read(step0, n).reshape(n, 2, 3)
         u_v, theta_th = self._voluntary(step0, n, t)                                         # Eq. 27

@@ -47,7 +47,7 @@ class SpinalNode(ScbwNode):
     def _on_initial(self, data: bytes) -> None:
         if self.cord is None:
             s0 = M.body_arrays(cdr.decode(cdr.BODY_STATE, data)["samples"])
-            self.cord = SpinalCord(self.params, s0["theta"][0])
+            self.cord = SpinalCord(self.params, s0["theta"][0], s0["R_t"][0])
 
     def _keyed(self, kind, store, data: bytes, topic: str) -> None:
         try:
@@ -67,6 +67,9 @@ class SpinalNode(ScbwNode):
             pulse = from_message(msg, default_onset=self.next_window * self.dt)
         except PulseError as exc:
             self.status(self._RunStatus.PULSE_REJECTED, f"{label} rejected: {exc}")
+            return
+        except Exception as exc:             # whatever arrives, the walk goes on
+            self.status(self._RunStatus.PULSE_REJECTED, f"{label} rejected: unreadable ({exc!r})")
             return
         if self.cord is None:
             self.status(self._RunStatus.PULSE_REJECTED, f"{label} rejected: the run has not started")
@@ -96,7 +99,7 @@ class SpinalNode(ScbwNode):
                 if state["last_window"]:
                     return EXIT_OK                       # the body will not integrate another window
                 s = M.body_arrays(state["samples"])
-                self.cord.push_body(prev, s["theta"])
+                self.cord.push_body(prev, s["theta"], s["R_t"])
                 d = cdr.decode(cdr.MUSCLE_COMMAND, self.descending.pop(prev))
                 self.cord.push_descending(prev, cdr.muscle_values(d["samples"]))
             n = self.N

@@ -1,0 +1,141 @@
+"""`scbw pulse`: send a voluntary pulse (Eqs. 27-28) into a running graph.
+
+    scbw pulse --preset kick|step_over [--at SIM_TIME]
+    scbw pulse --leg right --weights w1,...,w9 --duration S [--amplitude A] [--at SIM_TIME]
+               [--threshold ANKLE,KNEE,HIP]
+
+The presets are the paper's distributions W_V of Sections 3.2.1 (kicking) and 3.2.2
+(stepping over, with its reflex thresholds while the pulse is on), on both legs; their
+amplitude is m_PG and their duration a choice (docs/MODEL.md). Without --at, a preset starts
+at the right leg's next swing onset (its pattern-generator phase reaching 0.59, where u_PG,3
+begins), a custom pulse at the spinal node's next window. The spinal node answers on
+/scbw/status whether it accepted the pulse; this command prints that answer and exits
+non-zero on a rejection or when no graph answers.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+PRESETS = {
+    # Section 3.2.1: right (swing) leg [0.2 0 0 0 0.2 0 0 0 0], left (stance) leg [0 0 0.4 0 ...]
+    "kick": {"W_V": {"right": [0.2, 0, 0, 0, 0.2, 0, 0, 0, 0], "left": [0, 0, 0.4, 0, 0, 0, 0, 0, 0]},
+             "duration": 0.15, "theta_th": {}},
+    # Section 3.2.2: right [0.7 0 0.55 0 0.3 0 0 0 0], left [0.2 0 0 0 0.3 0 0 0 0];
+    # theta_th of the swing leg [0.35, -0.65, 0.55] while the pulse is on
+    "step_over": {"W_V": {"right": [0.7, 0, 0.55, 0, 0.3, 0, 0, 0, 0], "left": [0.2, 0, 0, 0, 0.3, 0, 0, 0, 0]},
+                  "duration": 0.25, "theta_th": {"right": [0.35, -0.65, 0.55]}},
+}
+SWING_ONSET_PHASE = 0.59     # u_PG,3 (retraction) switches on: the swing begins
+WAIT_FOR_GRAPH_S = 20.0
+
+
+class PulseArgumentError(ValueError):
+    pass
+
+
+def numbers(text: str, n: int, what: str) -> list[float]:
+    parts = [p for p in text.replace(" ", "").split(",") if p]
+    if len(parts) != n:
+        raise PulseArgumentError(f"{what}: expected {n} comma-separated numbers, got {len(parts)} ('{text}')")
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        raise PulseArgumentError(f"{what}: expected numbers, got '{text}'") from None
+    return vals
+
+
+def next_swing_onset(params, t_now: float, leg: int = 0) -> float:
+    """The next time after t_now + one window when a leg's pattern-generator phase is SWING_ONSET_PHASE."""
+    from scbw_spinal.pattern_generator import PatternGenerator
+    pg = PatternGenerator(params)
+    s_now = float(pg.phase([t_now + 0.05])[0, leg])
+    dphase = (SWING_ONSET_PHASE - s_now) % 1.0
+    return t_now + 0.05 + dphase / pg.f_PG
+
+
+def build(args, params, t_now: float):
+    """(VoluntaryPulse fields) from the command line; raises PulseArgumentError."""
+    if args.preset:
+        p = PRESETS[args.preset]
+        W_V, theta_th = p["W_V"], p["theta_th"]
+        duration = args.duration if args.duration is not None else p["duration"]
+        amplitude = args.amplitude if args.amplitude is not None else params.pattern_generator.m_PG
+        onset = args.at if args.at is not None else next_swing_onset(params, t_now)
+    else:
+        if args.leg not in ("right", "left"):
+            raise PulseArgumentError(f"--leg: expected 'right' or 'left', got '{args.leg}'")
+        if args.weights is None or args.duration is None:
+            raise PulseArgumentError("a custom pulse needs --leg, --weights w1,...,w9 and --duration S (or use --preset)")
+        W_V = {args.leg: numbers(args.weights, 9, "--weights")}
+        theta_th = {args.leg: numbers(args.threshold, 3, "--threshold")} if args.threshold else {}
+        duration = args.duration
+        amplitude = args.amplitude if args.amplitude is not None else params.pattern_generator.m_PG
+        onset = args.at if args.at is not None else -1.0
+    return onset, duration, amplitude, W_V, theta_th
+
+
+def send(args, params) -> int:
+    import rclpy
+    from rclpy.qos import QoSProfile
+    from rosgraph_msgs.msg import Clock
+    from scbw_msgs.msg import RunStatus, VoluntaryPulse
+    from scbw_core.node_common import QOS_STATUS, QOS_STREAM
+    from scbw_spinal.pulse_message import MUSCLE_FIELDS
+
+    rclpy.init()
+    node = rclpy.create_node("scbw_pulse")
+    latest = {}
+    answers = []
+    node.create_subscription(Clock, "/clock", lambda m: latest.__setitem__("t", m.clock.sec + 1e-9 * m.clock.nanosec),
+                             QOS_STREAM)
+    pub = node.create_publisher(VoluntaryPulse, "/scbw/voluntary_pulse", QOS_STREAM)
+    pulse_id = args.id or f"pulse-{int(time.time() * 1000) % 100000}"
+    node.create_subscription(RunStatus, "/scbw/status",
+                             lambda m: answers.append(m) if f"'{pulse_id}'" in m.message else None, QOS_STATUS)
+    try:
+        t0 = time.monotonic()
+        while ("t" not in latest or pub.get_subscription_count() < 1) and time.monotonic() - t0 < WAIT_FOR_GRAPH_S:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        if "t" not in latest or pub.get_subscription_count() < 1:
+            print("scbw pulse: error: no running graph answered (no /clock, or nobody subscribes to "
+                  "/scbw/voluntary_pulse)", file=sys.stderr)
+            return 1
+        onset, duration, amplitude, W_V, theta_th = build(args, params, latest["t"])
+        msg = VoluntaryPulse(id=pulse_id, onset=float(onset), duration=float(duration), amplitude=float(amplitude))
+        t = latest["t"]
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9)) % 1_000_000_000
+        for leg, w in W_V.items():
+            setattr(msg, f"{leg}_active", True)
+            for m, v in zip(MUSCLE_FIELDS, w):
+                setattr(getattr(msg, f"{leg}_weights"), m, float(v))
+        for leg, th in theta_th.items():
+            setattr(msg, f"{leg}_threshold_override", True)
+            j = getattr(msg, f"{leg}_threshold")
+            j.ankle, j.knee, j.hip = th
+        pub.publish(msg)
+        t0 = time.monotonic()
+        while not answers and time.monotonic() - t0 < 5.0:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        if not answers:
+            print(f"scbw pulse: sent {pulse_id} at t = {t:.3f} s; the spinal node did not answer", file=sys.stderr)
+            return 1
+        a = answers[0]
+        ok = a.state == a.PULSE_ACCEPTED
+        print(f"scbw pulse: {'accepted' if ok else 'REJECTED'} by {a.node} at t = {a.step * params.simulation.dt:.3f} s: "
+              f"{a.message}", file=sys.stderr)
+        return 0 if ok else 1
+    finally:
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def check_cli_values(args) -> None:
+    for name in ("duration", "amplitude", "at"):
+        v = getattr(args, name)
+        if v is not None and not math.isfinite(v) and not args.allow_malformed:
+            raise PulseArgumentError(f"--{name}: expected a finite number, got {v}")
+    if args.duration is not None and args.duration <= 0 and not args.allow_malformed:
+        raise PulseArgumentError(f"--duration: expected a number of seconds > 0, got {args.duration}")

@@ -1,0 +1,75 @@
+"""`scbw replay FILE [--rate R] [--topics ...]`: republish a recording on its topics with its
+timing (R times faster), each message's bytes exactly as recorded, with progress shown."""
+from __future__ import annotations
+
+import sys
+import time
+
+from .reading import RecordingError, read_messages
+from .recorder_node import msg_class
+
+PROGRESS_EVERY_S = 2.0
+
+
+def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for_subscribers: bool = False,
+           discovery_s: float = 2.0, wait_limit_s: float = 20.0) -> int:
+    """Publish every message at its recorded time / rate. Waits discovery_s for subscribers to
+    find the publishers; with wait_for_subscribers, until every topic has one (at most wait_limit_s)."""
+    import rclpy
+    from mcap.reader import make_reader
+    from scbw_core.node_common import QOS_LATCHED, QOS_STREAM
+
+    messages, truncated, _ = read_messages(path, topics=topics)
+    if not messages:
+        raise RecordingError(f"{path}: no messages" + (f" on {', '.join(topics)}" if topics else ""))
+    with open(path, "rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        types = {}
+        if summary is not None:
+            for ch in summary.channels.values():
+                types[ch.topic] = summary.schemas[ch.schema_id].name
+    missing = sorted({t for t, _, _ in messages} - set(types))
+    if missing:
+        raise RecordingError(f"{path}: no channel information for {', '.join(missing)} (a truncated file)")
+    messages.sort(key=lambda m: m[1])
+    rclpy.init()
+    node = rclpy.create_node("scbw_replay")
+    try:
+        pubs = {t: node.create_publisher(msg_class(types[t]), t,
+                                         QOS_LATCHED if t == "/scbw/initial_state" else QOS_STREAM)
+                for t in sorted({t for t, _, _ in messages})}
+        t_wait = time.monotonic()
+        while True:                                                  # let subscribers discover us
+            rclpy.spin_once(node, timeout_sec=0.05)
+            waited = time.monotonic() - t_wait
+            if wait_for_subscribers:
+                if all(p.get_subscription_count() > 0 for p in pubs.values()) or waited > wait_limit_s:
+                    break
+            elif waited > discovery_s:
+                break
+        t0_log = messages[0][1]
+        t0 = time.monotonic()
+        last_report = t0
+        for i, (topic, log_time, data) in enumerate(messages):
+            due = t0 + (log_time - t0_log) * 1e-9 / rate
+            while True:                                   # sleep, then spin the last 2 ms
+                now = time.monotonic()
+                if now >= due:
+                    break
+                if due - now > 0.002:
+                    time.sleep(min(due - now - 0.002, 0.01))
+            pubs[topic].publish(data)
+            if progress and now - last_report >= PROGRESS_EVERY_S:
+                last_report = now
+                print(f"  replay: t = {(log_time - t0_log) * 1e-9:7.2f} s of {(messages[-1][1] - t0_log) * 1e-9:.2f} s, "
+                      f"{i + 1}/{len(messages)} messages", file=sys.stderr, flush=True)
+        for _ in range(20):
+            rclpy.spin_once(node, timeout_sec=0.05)
+        if progress:
+            print(f"  replay: done, {len(messages)} messages in {time.monotonic() - t0:.2f} s", file=sys.stderr)
+        return 0
+    finally:
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()

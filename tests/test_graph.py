@@ -1,0 +1,248 @@
+"""The ROS 2 graph: same trajectory and bytes as the headless run, a standard recording,
+live voluntary pulses, replay, and faults. Each test runs the real node processes."""
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+pytest.importorskip("rclpy")
+pytest.importorskip("scbw_msgs.msg")
+
+from scbw_bringup.reading import read_messages, windows  # noqa: E402
+
+ZERO_G = str(ROOT / "tests" / "scenarios" / "zero_gravity.toml")
+STATE_AND_COMMANDS = ["/scbw/initial_state", "/scbw/body_state", "/scbw/muscle_state", "/scbw/u_alpha",
+                      "/scbw/u_desc", "/scbw/spinal_state", "/clock"]
+
+
+@pytest.fixture(autouse=True, scope="module")
+def own_ros_domain():
+    """Keep these graphs apart from anything else running on the machine."""
+    old = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = str(random.randint(20, 99))
+    yield
+    if old is None:
+        os.environ.pop("ROS_DOMAIN_ID", None)
+    else:
+        os.environ["ROS_DOMAIN_ID"] = old
+
+
+def scbw(*args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "scbw_bringup.cli", *map(str, args)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def finish(proc, timeout=300):
+    out, err = proc.communicate(timeout=timeout)
+    return proc.returncode, out, err
+
+
+def by_topic(path, topics):
+    messages, truncated, _ = read_messages(path)
+    assert not truncated
+    return {t: sorted((lt, d) for tp, lt, d in messages if tp == t) for t in topics}
+
+
+@pytest.mark.parametrize("scenario, seconds", [("normal_walking", 3.0), (ZERO_G, 4.0)])
+def test_graph_gives_the_headless_trajectory_and_bytes(tmp_path, scenario, seconds):
+    g, h = tmp_path / "graph.mcap", tmp_path / "headless.mcap"
+    code, out, err = finish(scbw("run", scenario, "--duration", seconds, "--out", g, "--quiet"))
+    assert code == 0, err
+    graph = json.loads(out)
+    code, out, err = finish(scbw("run", scenario, "--headless", "--duration", seconds, "--out", h, "--quiet"))
+    assert code == 0, err
+    headless = json.loads(out)
+    assert abs(graph["distance_m"] - headless["distance_m"]) <= 1e-9
+    for k in ("fell", "fall_time_s", "strides", "sim_duration_s", "mean_speed_mps"):
+        assert graph[k] == headless[k], k
+    a, b = by_topic(g, STATE_AND_COMMANDS), by_topic(h, STATE_AND_COMMANDS)
+    for t in STATE_AND_COMMANDS:
+        assert len(a[t]) > 0 and a[t] == b[t], t
+
+
+def test_recording_reads_with_an_independent_reader(tmp_path):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from scbw_core.topics import TOPICS
+
+    path = tmp_path / "run.mcap"
+    seconds = 2.0
+    code, out, err = finish(scbw("run", ZERO_G, "--duration", seconds, "--out", path, "--quiet"))
+    assert code == 0, err
+    counts, stamps_ok = {}, True
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for conn, log_time, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            stamp = msg.clock if conn.topic == "/clock" else msg.header.stamp
+            stamps_ok &= stamp.sec * 1_000_000_000 + stamp.nanosec == log_time
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == "/scbw/body_state":
+                assert len(msg.samples) in (30, int(round(seconds / 0.0005)) % 30)
+    assert stamps_ok
+    n_windows = -(-int(round(seconds / 0.0005)) // 30)
+    for t in TOPICS:
+        if t.windowed:
+            assert counts.get(t.name) == n_windows, (t.name, counts.get(t.name))
+    assert counts["/scbw/initial_state"] == 1
+    assert counts["/scbw/heartbeat"] > 0 and counts["/scbw/status"] > 0
+
+
+def wait_for_sim_time(seconds, proc, limit=60.0):
+    """Block until the running graph's /clock passes `seconds` (a helper ROS node listens)."""
+    import rclpy
+    from rosgraph_msgs.msg import Clock
+
+    rclpy.init()
+    node = rclpy.create_node("test_clock_watch")
+    t = {"now": -1.0}
+    node.create_subscription(Clock, "/clock", lambda m: t.__setitem__("now", m.clock.sec + 1e-9 * m.clock.nanosec), 10)
+    t0 = time.monotonic()
+    try:
+        while t["now"] < seconds and time.monotonic() - t0 < limit and proc.poll() is None:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    return t["now"]
+
+
+def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_changes_nothing(tmp_path):
+    from scbw_bringup.headless import Simulation
+    from scbw_core import cdr
+    from scbw_core.params import load_scenario
+    from scbw_spinal.voluntary import VoluntaryPulse
+
+    path = tmp_path / "pulse.mcap"
+    # the pulse is sent from another process while the graph runs; its onset lies far enough
+    # ahead in simulated time for the command to arrive before it, whatever this machine's speed
+    onset, duration, weights, seconds = 40.0, 0.2, [0.5, 0, 0, 0.4, 0, 0, 0, 0, 0], 42.0
+    run = scbw("run", ZERO_G, "--duration", seconds, "--out", path, "--quiet")
+    assert wait_for_sim_time(0.5, run) >= 0.5
+    bad = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--leg", "right", "--weights",
+                          ",".join(map(str, weights)), "--duration", "nan", "--at", "30.0", "--allow-malformed"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert bad.returncode != 0 and "REJECTED" in bad.stderr and "duration" in bad.stderr, bad.stderr
+    good = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--leg", "right", "--weights",
+                           ",".join(map(str, weights)), "--duration", str(duration), "--at", str(onset)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert good.returncode == 0 and "accepted" in good.stderr, good.stderr
+    code, out, err = finish(run)
+    assert code == 0, err
+
+    params = load_scenario(ZERO_G)
+    recorded = np.concatenate([cdr.muscle_values(w["samples"]) for w in windows(read_messages(path)[0], "/scbw/u_alpha")])
+
+    def headless(with_pulse):
+        sim = Simulation(params)
+        if with_pulse:
+            sim.spinal.add_pulse(VoluntaryPulse(onset=onset, duration=duration, amplitude=params.pattern_generator.m_PG,
+                                                W_V={"right": weights}))
+        sim.run(seconds)
+        u = np.concatenate(sim.rec.u_alpha)
+        sim.close()
+        return u
+
+    with_pulse, without = headless(True), headless(False)
+    n = min(len(recorded), len(with_pulse))
+    assert np.array_equal(recorded[:n], with_pulse[:n])            # the graph ran the pulse, and only it
+    dt = params.simulation.dt
+    T_sp = params.delays.T_sp[params.delays.muscle_joint.astype(int)]
+    diff = with_pulse - without
+    first = np.argmax(np.any(diff != 0, axis=(1, 2)))
+    assert first == int(round((onset + T_sp.min()) / dt))          # nothing changes before onset + T_sp
+    for m, w in enumerate(weights):
+        k0 = int(round((onset + T_sp[m]) / dt))
+        k_end = k0 + int(round(min(duration, 0.015) / dt))         # before any feedback can arrive
+        expect = w * params.pattern_generator.m_PG
+        d = diff[k0:k_end, 0, m]
+        unclipped = (with_pulse[k0:k_end, 0, m] < params.motoneuron.u_max) & (without[k0:k_end, 0, m] > 0)
+        assert np.allclose(d[unclipped], expect), (m, d[:5])
+        assert np.all(diff[:k0, 0, m] == 0)
+
+
+def test_replay_sends_the_recorded_bytes_in_order_on_time(tmp_path):
+    import rclpy
+
+    from scbw_bringup.recorder_node import msg_class
+
+    path = tmp_path / "run.mcap"
+    code, out, err = finish(scbw("run", ZERO_G, "--duration", 1.5, "--out", path, "--quiet"))
+    assert code == 0, err
+    topics = ["/scbw/body_state", "/scbw/u_alpha", "/clock"]
+    recorded = sorted(((lt, t, d) for t, lt, d in read_messages(path)[0] if t in topics), key=lambda x: x[0])
+    rclpy.init()
+    node = rclpy.create_node("test_replay_listener")
+    got = []
+    from scbw_core.node_common import QOS_STREAM
+    for t in topics:
+        typ = {"/clock": "rosgraph_msgs/msg/Clock", "/scbw/u_alpha": "scbw_msgs/msg/MuscleCommand"}.get(
+            t, "scbw_msgs/msg/BodyState")
+        node.create_subscription(msg_class(typ), t, lambda d, t=t: got.append((time.monotonic(), t, d)), QOS_STREAM,
+                                 raw=True)
+    replay = scbw("replay", path, "--rate", "1", "--wait-for-subscribers", "--topics", *topics)
+    try:
+        while replay.poll() is None:
+            rclpy.spin_once(node, timeout_sec=0.01)
+        for _ in range(50):
+            rclpy.spin_once(node, timeout_sec=0.01)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    assert replay.returncode == 0, replay.stderr.read()
+    for topic in topics:                            # every byte, in order, on each topic
+        assert [d for _, t, d in got if t == topic] == [d for _, t, d in recorded if t == topic]
+    log_of = {(t, d): lt for lt, t, d in recorded}
+    arrival = np.array([a for a, _, _ in got])
+    log = np.array([log_of[(t, d)] for _, t, d in got]) * 1e-9
+    error = (arrival - arrival[0]) - (log - log[0])                # delivery vs recorded timing, rate 1
+    assert np.max(np.abs(error - np.median(error))) < 0.005, np.max(np.abs(error - np.median(error)))
+
+
+def node_pid(module, out_path):
+    ps = subprocess.run(["ps", "-eww", "-o", "pid,args"], capture_output=True, text=True).stdout   # ww: whole lines
+    for line in ps.splitlines():
+        if module in line and "--duration" in line:
+            return int(line.split()[0])
+    return None
+
+
+@pytest.mark.parametrize("how", ["kill_spinal", "ctrl_c"])
+def test_faults_end_the_run_cleanly_with_a_valid_recording(tmp_path, how):
+    path = tmp_path / "run.mcap"
+    run = scbw("run", ZERO_G, "--duration", 60.0, "--out", path, "--quiet")
+    reached = wait_for_sim_time(2.0, run)
+    assert reached >= 2.0
+    t_fault = time.monotonic()
+    if how == "kill_spinal":
+        pid = node_pid("scbw_spinal.spinal_node", path)
+        assert pid is not None, subprocess.run(["ps", "-eo", "pid,args"], capture_output=True, text=True).stdout[-3000:]
+        os.kill(pid, signal.SIGKILL)
+    else:
+        run.send_signal(signal.SIGINT)
+    code, out, err = finish(run, timeout=60)
+    ended = time.monotonic() - t_fault
+    if how == "kill_spinal":
+        assert code not in (0, 130) and "scbw_spinal" in err, err
+        assert ended < 2.0 + 3.0            # noticed within 2 s; then the processes wind down
+    else:
+        assert code == 130
+    messages, truncated, _ = read_messages(path)
+    assert not truncated                                         # a finalised file
+    ws = windows(messages, "/scbw/body_state")
+    steps = [w["first_step"] for w in ws]
+    assert steps == list(range(0, 30 * len(ws), 30))             # everything up to the failure
+    assert len(ws) * 30 * 0.0005 >= 2.0
+    statuses = [t for t, _, _ in messages if t == "/scbw/status"]
+    assert statuses

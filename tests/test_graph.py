@@ -94,7 +94,8 @@ def test_recording_reads_with_an_independent_reader(tmp_path):
     n_windows = -(-int(round(seconds / 0.0005)) // 30)
     for t in TOPICS:
         if t.windowed:
-            assert counts.get(t.name) == n_windows, (t.name, counts.get(t.name))
+            expected = -(-n_windows // t.windows_per_message)
+            assert counts.get(t.name) == expected, (t.name, counts.get(t.name), expected)
     assert counts["/scbw/initial_state"] == 1
     assert counts["/scbw/heartbeat"] > 0 and counts["/scbw/status"] > 0
 

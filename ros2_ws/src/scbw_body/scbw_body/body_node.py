@@ -9,6 +9,7 @@ integrating it. Alone (e.g. on another machine of the ROS domain):
 from __future__ import annotations
 
 import sys
+import time
 
 from scbw_core import cdr
 from scbw_core import messages as M
@@ -19,6 +20,7 @@ from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM
 from .body_model import BodyModel
 
 EXIT_FELL = 3
+PROGRESS_EVERY_S = 5.0          # simulated seconds between progress lines
 
 
 class BodyNode(ScbwNode):
@@ -35,6 +37,7 @@ class BodyNode(ScbwNode):
         self.total = int(round(duration / self.dt))
         self.model = BodyModel(params)
         self.commands: dict[int, bytes] = {}
+        self.muscle_batches, self.clock_batches = M.Batcher(), M.Batcher()
         self.initial_pub = self.create_publisher(BodyState, "/scbw/initial_state", QOS_LATCHED)
         self.state_pub = self.create_publisher(BodyState, "/scbw/body_state", QOS_STREAM)
         self.muscle_pub = self.create_publisher(MuscleState, "/scbw/muscle_state", QOS_STREAM)
@@ -58,23 +61,36 @@ class BodyNode(ScbwNode):
         s0 = self.model.initial_samples()
         self.initial_pub.publish(M.body_state_bytes(0, self.dt, s0.q, s0.qd, s0.grf_x, s0.grf_y, s0.R_t))
         self.status(self._RunStatus.RUNNING, f"{self.total} steps of {self.dt} s, windows of {self.N}")
+        self.t_first = time.perf_counter()
+        next_report = PROGRESS_EVERY_S
         while self.model.step < self.total:
             k0 = self.model.step
             n = min(self.N, self.total - k0)
             if not spin_until(self, executor, lambda: k0 in self.commands):
                 return EXIT_FAILED
             u = cdr.muscle_values(cdr.decode(cdr.MUSCLE_COMMAND, self.commands.pop(k0))["samples"])
-            if len(u) < n:
-                self.status(self._RunStatus.FAILED, f"u_alpha window at step {k0} has {len(u)} samples, expected {n}")
+            if len(u) != n:
+                self.status(self._RunStatus.FAILED, f"u_alpha window at step {k0} has {len(u)} samples, expected {n} "
+                                                    "(do all nodes run with the same --duration?)")
                 return EXIT_FAILED
-            s = self.model.advance(u[:n])             # the last window may be shorter than N
+            s = self.model.advance(u)                  # the last window may be shorter than N
             self.step = self.model.step
             t = k0 * self.dt_ns
             fall, diverged = self.model.fall_in(s)
             last = fall is not None or self.model.step >= self.total
             self.state_pub.publish(M.body_state_bytes(k0, self.dt, s.q, s.qd, s.grf_x, s.grf_y, s.R_t, last))
-            self.muscle_pub.publish(M.muscle_state_bytes(k0, self.dt, s.act, s.force))
-            self.clock_pub.publish(M.clock_bytes(t))
+            out = M.muscle_batch(self.muscle_batches, k0, self.dt, s.act, s.force, last)
+            if out is not None:
+                self.muscle_pub.publish(out[0])
+            out = M.clock_batch(self.clock_batches, k0, self.dt, last)
+            if out is not None:
+                self.clock_pub.publish(out[0])
+            t_sim = self.model.step * self.dt
+            if t_sim >= next_report:
+                next_report += PROGRESS_EVERY_S
+                wall = time.perf_counter() - self.t_first
+                print(f"  t = {t_sim:6.1f} s   distance {s.q[-1, 0]:6.2f} m   {t_sim / wall:5.1f}x real time",
+                      file=sys.stderr, flush=True)
             if fall is not None:
                 what = "diverged (numerically)" if diverged else "fell"
                 self.status(self._RunStatus.FELL, f"the body {what} at t = {(k0 + fall) * self.dt:.4f} s")

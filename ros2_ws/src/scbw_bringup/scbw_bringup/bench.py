@@ -46,7 +46,23 @@ def headless_rtf(params, duration: float) -> tuple[float, bool]:
     return rtf, fell
 
 
-def bench(duration: float, repeats: int, scenario: str = "normal_walking") -> dict:
+def graph_rtf(scenario: str, duration: float) -> tuple[float | None, bool]:
+    """The ROS graph (four processes, recording) on the scenario: simulated time over the wall
+    time the body spent stepping (start-up and discovery excluded)."""
+    import tempfile
+    from pathlib import Path
+
+    from .graph import run_graph
+    params = load_scenario(scenario)
+    with tempfile.TemporaryDirectory() as d:
+        code, s = run_graph(scenario, params, duration, Path(d) / "bench.mcap", progress=False)
+    if s is None:
+        return None, True
+    return s["real_time_factor"], s["fell"]
+
+
+def bench(duration: float, repeats: int, scenario: str = "normal_walking", graph: bool = True,
+          graph_scenario: str | None = None) -> dict:
     params = load_scenario(scenario)
     headless_rtf(params, 0.1)            # compile and warm up once
     bare, model, fell = [], [], False
@@ -56,6 +72,7 @@ def bench(duration: float, repeats: int, scenario: str = "normal_walking") -> di
         model.append(r)
         fell |= f
     h, b = statistics.median(model), statistics.median(bare)
+    g, g_fell = graph_rtf(graph_scenario or scenario, duration) if graph else (None, None)
     return {
         "scenario": scenario,
         "dt_s": params.simulation.dt,
@@ -66,6 +83,9 @@ def bench(duration: float, repeats: int, scenario: str = "normal_walking") -> di
         "headless_over_bare": h / b,
         "headless_us_per_step": 1e6 * params.simulation.dt / h,
         "bare_us_per_step": 1e6 * params.simulation.dt / b,
+        "graph_rtf": g,
+        "graph_scenario": graph_scenario or scenario,
+        "graph_fell": g_fell,
         "fell_during_bench": fell,
         "all_headless_rtf": model,
         "all_bare_engine_rtf": bare,

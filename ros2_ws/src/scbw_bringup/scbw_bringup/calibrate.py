@@ -21,7 +21,7 @@ from scbw_body.muscles import MuscleModel, muscle_step
 from scbw_core.params import PROJECT_ROOT, Params
 from scbw_spinal.pattern_generator import PatternGenerator
 
-NORMATIVE = PROJECT_ROOT.parent / "shared" / "data" / "normative" / "joint_rotations_deg.csv"
+NORMATIVE = PROJECT_ROOT / "data" / "normative" / "joint_rotations_deg.csv"
 
 
 def normative_angles(speed_class: str = "Free", path: Path = NORMATIVE) -> np.ndarray:

@@ -72,6 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", type=output_file, help="write the figures as JSON to this file")
     bench.add_argument("--duration", type=positive_seconds, default=10.0, help="simulated seconds per measurement")
     bench.add_argument("--repeats", type=positive_int, default=3, help="alternating measurements of each (median)")
+    bench.add_argument("--scenario", default=DEFAULT_SCENARIO, help="scenario of the measurements")
+    bench.add_argument("--graph-scenario", help="scenario of the graph measurement (default: --scenario)")
+    bench.add_argument("--no-graph", action="store_true", help="skip the ROS graph measurement")
 
     pulse = sub.add_parser("pulse", help="send a voluntary pulse into a running graph")
     pulse.add_argument("--preset", choices=["kick", "step_over"], help="the paper's kick or stepping-over pulse")
@@ -93,6 +96,13 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument("--quiet", action="store_true")
     replay.add_argument("--wait-for-subscribers", action="store_true",
                         help="start only when every replayed topic has a subscriber (at most 20 s)")
+
+    rep = sub.add_parser("report", help="figures and gait metrics of a recording")
+    rep.add_argument("file", type=Path, help="an MCAP recording of a run")
+    rep.add_argument("--out", type=Path, help="output directory (default: FILE without .mcap, plus -report)")
+    rep.add_argument("--compare", type=Path, help="a second recording to compare with")
+    rep.add_argument("--speed-class", choices=["VerySlow", "Slow", "Free", "Fast", "VeryFast"],
+                     help="normative speed class (default: from the run's speed)")
 
     tune = sub.add_parser("tune", help="fit the scenario's [free] parameters with CMA-ES")
     tune.add_argument("scenario", help="scenario name or file with a [free] table")
@@ -129,7 +139,11 @@ def cmd_run(args) -> int:
 
 def cmd_bench(args) -> int:
     from .bench import bench
-    figures = bench(args.duration, args.repeats)
+    load_scenario(args.scenario)
+    if args.graph_scenario:
+        load_scenario(args.graph_scenario)
+    figures = bench(args.duration, args.repeats, args.scenario, graph=not args.no_graph,
+                    graph_scenario=args.graph_scenario)
     text = json.dumps(figures, indent=2)
     if args.json:
         args.json.write_text(text + "\n")
@@ -172,6 +186,25 @@ def cmd_replay(args) -> int:
         return EXIT_BAD_INPUT
 
 
+def cmd_report(args) -> int:
+    from .reading import RecordingError
+    from .report import report
+    out = args.out or args.file.with_name(args.file.stem + "-report")
+    try:
+        m = report(args.file, out, args.compare, speed=args.speed_class)
+    except RecordingError as exc:
+        print(f"scbw report: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    keys = ["speed_mps", "cadence_steps_per_min", "stride_length_m", "stance_fraction", "double_support_fraction",
+            "limit_cycle_rms_deg", "convergence_time_s", "normative_speed_class"]
+    print(json.dumps({"report": str(out / "index.html"), **{k: m.get(k) for k in keys},
+                      "joints_vs_normative": m["joints_vs_normative"], "grf_bw": m["grf_bw"],
+                      "truncated": m["truncated"], "report_seconds": round(m["report_seconds"], 2)}, indent=2))
+    if m["truncated"]:
+        print("scbw report: the recording is truncated; the report covers what it holds", file=sys.stderr)
+    return 0
+
+
 def cmd_tune(args) -> int:
     params = load_scenario(args.scenario)
     if not params.free:
@@ -187,7 +220,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return {"run": cmd_run, "bench": cmd_bench, "tune": cmd_tune, "pulse": cmd_pulse,
-                "replay": cmd_replay}[args.command](args)
+                "replay": cmd_replay, "report": cmd_report}[args.command](args)
     except ParamError as exc:
         print(f"scbw: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

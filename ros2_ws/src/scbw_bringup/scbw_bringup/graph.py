@@ -106,7 +106,11 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         fall, diverged = fall_index(b["q"], b["qd"], params)
         fell = fall is not None
         fall_time = float(b["step"][fall]) * b["dt"] if fell else None
-        summary = run_summary(params.scenario_name, b["dt"], b["q"], b["grf_y"], fell, fall_time, diverged, wall)
+        body_final = [st for st in _statuses(messages) if st.node == "scbw_body" and st.state in
+                      (st.FINISHED, st.FELL, st.FAILED)]
+        stepping = body_final[-1].wall_time if body_final and body_final[-1].wall_time > 0 else wall
+        summary = run_summary(params.scenario_name, b["dt"], b["q"], b["grf_y"], fell, fall_time, diverged, stepping)
+        summary["wall_time_with_startup_s"] = wall
         summary["recording"] = str(out)
         summary["node_exit_codes"] = codes
     except RecordingError as exc:

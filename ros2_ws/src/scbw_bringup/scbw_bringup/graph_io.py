@@ -2,7 +2,10 @@
 recorder so that both write the same bytes."""
 from __future__ import annotations
 
+import numpy as np
+
 from scbw_core import messages as M
+from scbw_core.messages import clock_batch, muscle_batch, spinal_batch
 from scbw_core.recording import McapRecorder, qos_yaml
 from scbw_core.topics import TOPICS
 
@@ -26,11 +29,21 @@ def record_initial(rec: McapRecorder, s0, dt: float) -> None:
     rec.write("/scbw/initial_state", body_state(s0, dt), 0)
 
 
-def record_window(rec: McapRecorder, k0: int, dt: float, s, u_alpha, u_desc, u_PG, u_p, last: bool) -> None:
-    t = k0 * M.dt_ns_of(dt)
-    rec.write("/scbw/body_state", body_state(s, dt, last), t)
-    rec.write("/scbw/muscle_state", M.muscle_state_bytes(k0, dt, s.act, s.force), t)
-    rec.write("/scbw/u_desc", M.muscle_command_bytes(k0, dt, u_desc), t)
-    rec.write("/scbw/u_alpha", M.muscle_command_bytes(k0, dt, u_alpha), t)
-    rec.write("/scbw/spinal_state", M.spinal_state_bytes(k0, dt, u_PG, u_p), t)
-    rec.write("/clock", M.clock_bytes(t), t)
+class WindowRecorder:
+    """The headless run's side of the graph's topics: the same messages, batched alike."""
+
+    def __init__(self, rec: McapRecorder):
+        self.rec = rec
+        self.muscles, self.spinal, self.clock = M.Batcher(), M.Batcher(), M.Batcher()
+
+    def window(self, k0: int, dt: float, s, u_alpha, u_desc, u_PG, u_p, last: bool) -> None:
+        rec = self.rec
+        t = k0 * M.dt_ns_of(dt)
+        rec.write("/scbw/body_state", body_state(s, dt, last), t)
+        rec.write("/scbw/u_desc", M.muscle_command_bytes(k0, dt, u_desc), t)
+        rec.write("/scbw/u_alpha", M.muscle_command_bytes(k0, dt, u_alpha), t)
+        for topic, out in (("/scbw/muscle_state", muscle_batch(self.muscles, k0, dt, s.act, s.force, last)),
+                           ("/scbw/spinal_state", spinal_batch(self.spinal, k0, dt, u_PG, u_p, last)),
+                           ("/clock", clock_batch(self.clock, k0, dt, last))):
+            if out is not None:
+                rec.write(topic, out[0], out[1])

@@ -73,41 +73,41 @@ class Simulation:
         self.fall_time: float | None = None
         self.rec = Recording(self.dt, keep_muscles=keep_muscles)
         self.recorder = recorder
+        self.window_recorder = None
         if recorder is not None:
-            from .graph_io import open_channels, record_initial
+            from .graph_io import WindowRecorder, open_channels, record_initial
             open_channels(recorder)
             record_initial(recorder, s0, self.dt)
+            self.window_recorder = WindowRecorder(recorder)
 
     @property
     def t(self) -> float:
         return self.body.step * self.dt
 
     def step_window(self, n: int | None = None) -> BodySamples:
-        """One window: the neural systems always compute N samples (as the ROS nodes do, who do
-        not know where the run ends); the body integrates n <= N of them."""
+        """One window of n <= N steps (shorter only where a run ends)."""
         n = self.N if n is None else n
         k0 = self.body.step
-        u_desc, _ = self.supra.descending(k0, self.N)
+        u_desc, _ = self.supra.descending(k0, n)
         self.spinal.push_descending(k0, u_desc)
-        u_alpha = self.spinal.alpha_command(k0, self.N)
-        s = self.body.advance(u_alpha[:n])
+        u_alpha = self.spinal.alpha_command(k0, n)
+        s = self.body.advance(u_alpha)
         self.spinal.push_body(k0, s.theta, s.R_t)
         self.supra.push_body(k0, s.theta, s.theta_dot, s.theta_tr, s.theta_tr_dot, s.R_t)
-        self.rec.add(s, u_alpha[:n], u_desc[:n])
+        self.rec.add(s, u_alpha, u_desc)
         self.window += 1
         fall, diverged = self.body.fall_in(s)
         if fall is not None:
             self.fell, self.diverged = True, diverged
             self.fall_time = (k0 + fall) * self.dt
-        if self.recorder is not None:
-            from .graph_io import record_window
+        if self.window_recorder is not None:
             last = self.fell or self.body.step >= self.total_steps
-            record_window(self.recorder, k0, self.dt, s, u_alpha, u_desc, self.spinal.last_u_PG, self.spinal.last_u_p,
-                          last)
+            self.window_recorder.window(k0, self.dt, s, u_alpha, u_desc, self.spinal.last_u_PG, self.spinal.last_u_p,
+                                        last)
         return s
 
     def run(self, duration: float, progress=None, progress_every: float = 5.0) -> None:
-        total = self.total_steps = int(round(duration / self.dt))
+        total = self.total_steps = self.body.step + int(round(duration / self.dt))
         t_wall0 = time.perf_counter()
         next_report = progress_every
         while self.body.step < total and not self.fell:

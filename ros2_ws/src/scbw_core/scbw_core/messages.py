@@ -114,3 +114,55 @@ def clock_bytes(t_ns: int) -> bytes:
     """rosgraph_msgs/Clock."""
     sec, nsec = cdr.stamp(int(t_ns))
     return cdr.ENCAPSULATION + np.array([sec], "<i4").tobytes() + np.array([nsec], "<u4").tobytes()
+
+
+class Batcher:
+    """Joins consecutive windows of recording-only topics (muscle state, spinal state, /clock)
+    into one message every `every` windows, which spares the graph two thirds of its
+    publications; flush() at the run's end sends the rest."""
+
+    EVERY = 4
+
+    def __init__(self, every: int = EVERY):
+        self.every = every
+        self.first: int | None = None
+        self.parts: list[tuple] = []
+
+    def add(self, first_step: int, *arrays) -> tuple | None:
+        """Add a window; returns (first step, concatenated arrays) when a batch is complete."""
+        if self.first is None:
+            self.first = first_step
+        self.parts.append(arrays)
+        if len(self.parts) >= self.every:
+            return self.flush()
+        return None
+
+    def flush(self) -> tuple | None:
+        if not self.parts:
+            return None
+        out = (self.first, *[np.concatenate(a) for a in zip(*self.parts)])
+        self.first, self.parts = None, []
+        return out
+
+
+def muscle_batch(batcher: Batcher, k0, dt, act, force, last: bool):
+    """MuscleState bytes and stamp when the batch (of Batcher.EVERY windows) is complete, else None."""
+    b = batcher.add(k0, act, force)
+    if b is None and last:
+        b = batcher.flush()
+    return None if b is None else (muscle_state_bytes(b[0], dt, b[1], b[2]), b[0] * dt_ns_of(dt))
+
+
+def spinal_batch(batcher: Batcher, k0, dt, u_PG, u_p, last: bool):
+    b = batcher.add(k0, u_PG, u_p)
+    if b is None and last:
+        b = batcher.flush()
+    return None if b is None else (spinal_state_bytes(b[0], dt, b[1], b[2]), b[0] * dt_ns_of(dt))
+
+
+def clock_batch(batcher: Batcher, k0, dt, last: bool):
+    """/clock once per batch of windows, at the batch's first step."""
+    b = batcher.add(k0, np.zeros(1))
+    if b is None and last:
+        b = batcher.flush()
+    return None if b is None else (clock_bytes(b[0] * dt_ns_of(dt)), b[0] * dt_ns_of(dt))

@@ -61,7 +61,21 @@ class PeerGone(RuntimeError):
 
 
 class ScbwNode(Node):
-    """A node with a status publisher, a heartbeat and a watch on the peers it needs."""
+    """A node with a status publisher, a heartbeat and a watch on the peers it needs.
+
+    Its publishers and subscriptions carry no default QoS-event handlers: each one is an
+    entity rclpy's executor rebuilds into its wait set at every spin; without them the graph
+    ran 3.9 instead of 3.0 times real time here."""
+
+    def create_publisher(self, *args, **kwargs):
+        from rclpy.event_handler import PublisherEventCallbacks
+        kwargs.setdefault("event_callbacks", PublisherEventCallbacks(use_default_callbacks=False))
+        return super().create_publisher(*args, **kwargs)
+
+    def create_subscription(self, *args, **kwargs):
+        from rclpy.event_handler import SubscriptionEventCallbacks
+        kwargs.setdefault("event_callbacks", SubscriptionEventCallbacks(use_default_callbacks=False))
+        return super().create_subscription(*args, **kwargs)
 
     def __init__(self, name: str, peers: list[str]):
         super().__init__(name)
@@ -87,6 +101,8 @@ class ScbwNode(Node):
 
     def status(self, state: int, message: str = "") -> None:
         msg = self._RunStatus(node=self.get_name(), state=state, step=self.step, message=message)
+        if getattr(self, "t_first", None) is not None:
+            msg.wall_time = time.perf_counter() - self.t_first
         self._stamp(msg)
         self.status_pub.publish(msg)
         text = (f"{['starting', 'running', 'finished', 'fell', 'failed', 'pulse accepted', 'pulse rejected'][state]}"

@@ -92,7 +92,7 @@ class McapRecorder:
     def __init__(self, path: str | Path, library: str = "scbw"):
         self.path = Path(path)
         self._fh = open(self.path, "wb")
-        self._writer = Writer(self._fh, compression=CompressionType.ZSTD)
+        self._writer = Writer(self._fh, compression=CompressionType.LZ4)   # fast: the recorder must keep up
         self._writer.start(profile="ros2", library=library)
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}

@@ -12,7 +12,8 @@ class Topic:
     publisher: str
     subscribers: str
     delay: str
-    windowed: bool = False        # one message per window of N steps
+    windowed: bool = False        # carries windows of samples
+    windows_per_message: int = 1  # recording-only topics join Batcher.EVERY windows
 
 
 TOPICS = [
@@ -21,13 +22,15 @@ TOPICS = [
     Topic("/scbw/body_state", "scbw_msgs/msg/BodyState", "1 per window (N = 30 steps of 0.5 ms: 66.7 Hz sim time)",
           "scbw_body", "scbw_spinal, scbw_supraspinal, recorder",
           "T_pr in scbw_spinal (Eq. 15); T_spr, T_ves, T_Rt in scbw_supraspinal (Eqs. 19, 23, 24)", True),
-    Topic("/scbw/muscle_state", "scbw_msgs/msg/MuscleState", "1 per window", "scbw_body", "recorder", "-", True),
+    Topic("/scbw/muscle_state", "scbw_msgs/msg/MuscleState", "1 per 4 windows (16.7 Hz sim time)", "scbw_body",
+          "recorder", "-", True, 4),
     Topic("/scbw/u_desc", "scbw_msgs/msg/MuscleCommand", "1 per window", "scbw_supraspinal", "scbw_spinal, recorder",
           "T_sp in scbw_spinal (Eq. 25)", True),
     Topic("/scbw/u_alpha", "scbw_msgs/msg/MuscleCommand", "1 per window", "scbw_spinal", "scbw_body, recorder",
           "none (the spinal cord drives the muscles directly; EC(s) lags them)", True),
-    Topic("/scbw/spinal_state", "scbw_msgs/msg/SpinalState", "1 per window", "scbw_spinal", "recorder", "-", True),
-    Topic("/clock", "rosgraph_msgs/msg/Clock", "1 per window", "scbw_body", "tools, recorder", "-", True),
+    Topic("/scbw/spinal_state", "scbw_msgs/msg/SpinalState", "1 per 4 windows", "scbw_spinal", "recorder", "-", True, 4),
+    Topic("/clock", "rosgraph_msgs/msg/Clock", "1 per 4 windows (the first step's time)", "scbw_body", "tools, recorder",
+          "-", True, 4),
     Topic("/scbw/voluntary_pulse", "scbw_msgs/msg/VoluntaryPulse", "on demand", "scbw pulse (any node)",
           "scbw_spinal, recorder", "T_sp in scbw_spinal (Eq. 27)"),
     Topic("/scbw/status", "scbw_msgs/msg/RunStatus", "on events", "every node", "every node, launcher, recorder", "-"),

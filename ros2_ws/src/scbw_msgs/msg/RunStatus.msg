@@ -11,3 +11,4 @@ string node
 uint8 state
 uint64 step
 string message
+float64 wall_time                # s of wall clock this node has been stepping the run (0 if not applicable)

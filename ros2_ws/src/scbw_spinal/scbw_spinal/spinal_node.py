@@ -24,7 +24,7 @@ from .voluntary import PulseError
 
 
 class SpinalNode(ScbwNode):
-    def __init__(self, params, with_recorder: bool):
+    def __init__(self, params, with_recorder: bool, duration: float):
         super().__init__("scbw_spinal", ["scbw_body", "scbw_supraspinal"] + (["scbw_recorder"] if with_recorder else []))
         from scbw_msgs.msg import BodyState, MuscleCommand, SpinalState, VoluntaryPulse
 
@@ -32,10 +32,12 @@ class SpinalNode(ScbwNode):
         self.dt = params.simulation.dt
         self.dt_ns = M.dt_ns_of(self.dt)
         self.N = window_steps(params)
+        self.total = int(round(duration / self.dt))      # the last window may be shorter than N
         self.cord: SpinalCord | None = None
         self.states: dict[int, bytes] = {}
         self.descending: dict[int, bytes] = {}
         self.next_window = 0                         # first step of the next u_alpha window
+        self.batches = M.Batcher()
         self.u_alpha_pub = self.create_publisher(MuscleCommand, "/scbw/u_alpha", QOS_STREAM)
         self.spinal_pub = self.create_publisher(SpinalState, "/scbw/spinal_state", QOS_STREAM)
         self.create_subscription(BodyState, "/scbw/initial_state", self._on_initial, QOS_LATCHED, raw=True)
@@ -79,6 +81,13 @@ class SpinalNode(ScbwNode):
                     f"{label}: onset {pulse.onset:.4f} s, duration {pulse.duration:.4f} s, amplitude {pulse.amplitude:g}, "
                     f"legs {', '.join(pulse.W_V)}")
 
+    def _finish(self) -> int:
+        """The run's last window has been computed: send the pattern's last batch."""
+        out = self.batches.flush()
+        if out is not None:
+            self.spinal_pub.publish(M.spinal_state_bytes(out[0], self.dt, out[1], out[2]))
+        return EXIT_OK
+
     def _ready(self, k0: int) -> bool:
         prev = k0 - self.N
         return k0 == 0 or (prev in self.states and (prev in self.descending or self._is_last(prev)))
@@ -91,21 +100,27 @@ class SpinalNode(ScbwNode):
         self.status(self._RunStatus.RUNNING)
         while True:
             k0 = self.next_window
+            if k0 >= self.total:
+                return self._finish()
             if not spin_until(self, executor, lambda: self._ready(k0)):
                 break                                   # the body has finished (or failed)
             prev = k0 - self.N
             if k0 > 0:                                   # window w-1 arrives in order: push it
                 state = cdr.decode(cdr.BODY_STATE, self.states.pop(prev))
-                if state["last_window"]:
-                    return EXIT_OK                       # the body will not integrate another window
+                if state["last_window"]:                 # the body will not integrate another window
+                    return self._finish()
                 s = M.body_arrays(state["samples"])
                 self.cord.push_body(prev, s["theta"], s["R_t"])
                 d = cdr.decode(cdr.MUSCLE_COMMAND, self.descending.pop(prev))
                 self.cord.push_descending(prev, cdr.muscle_values(d["samples"]))
-            n = self.N
+            n = min(self.N, self.total - k0)
+            if n <= 0:
+                return self._finish()
             u_alpha = self.cord.alpha_command(k0, n)
             self.u_alpha_pub.publish(M.muscle_command_bytes(k0, self.dt, u_alpha))
-            self.spinal_pub.publish(M.spinal_state_bytes(k0, self.dt, self.cord.last_u_PG, self.cord.last_u_p))
+            out = M.spinal_batch(self.batches, k0, self.dt, self.cord.last_u_PG, self.cord.last_u_p, False)
+            if out is not None:
+                self.spinal_pub.publish(out[0])
             self.next_window = k0 + n
             self.step = k0 + n
         st = self.final_status
@@ -125,7 +140,8 @@ def main(argv=None) -> int:
         linger(node, executor)
         return code
 
-    return run_node(lambda: SpinalNode(params, not args.no_recorder), work)
+    duration = args.duration or params.duration_s or 30.0
+    return run_node(lambda: SpinalNode(params, not args.no_recorder, duration), work)
 
 
 if __name__ == "__main__":

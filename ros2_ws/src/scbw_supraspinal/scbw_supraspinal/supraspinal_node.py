@@ -20,7 +20,7 @@ from .supraspinal import Supraspinal
 
 
 class SupraspinalNode(ScbwNode):
-    def __init__(self, params, with_recorder: bool):
+    def __init__(self, params, with_recorder: bool, duration: float):
         super().__init__("scbw_supraspinal", ["scbw_body", "scbw_spinal"] + (["scbw_recorder"] if with_recorder else []))
         from scbw_msgs.msg import BodyState, MuscleCommand
 
@@ -28,6 +28,7 @@ class SupraspinalNode(ScbwNode):
         self.dt = params.simulation.dt
         self.dt_ns = M.dt_ns_of(self.dt)
         self.N = window_steps(params)
+        self.total = int(round(duration / self.dt))      # the last window may be shorter than N
         self.supra: Supraspinal | None = None
         self.states: dict[int, bytes] = {}
         self.next_window = 0
@@ -53,6 +54,8 @@ class SupraspinalNode(ScbwNode):
         self.status(self._RunStatus.RUNNING)
         while True:
             k0 = self.next_window
+            if k0 >= self.total:
+                return EXIT_OK
             prev = k0 - self.N
             if not spin_until(self, executor, lambda: k0 == 0 or prev in self.states):
                 break
@@ -62,9 +65,12 @@ class SupraspinalNode(ScbwNode):
                     return EXIT_OK                       # the body will not integrate another window
                 s = M.body_arrays(state["samples"])
                 self.supra.push_body(prev, s["theta"], s["theta_dot"], s["theta_tr"], s["theta_tr_dot"], s["R_t"])
-            u_desc, _ = self.supra.descending(k0, self.N)
+            n = min(self.N, self.total - k0)
+            if n <= 0:
+                return EXIT_OK
+            u_desc, _ = self.supra.descending(k0, n)
             self.desc_pub.publish(M.muscle_command_bytes(k0, self.dt, u_desc))
-            self.next_window = self.step = k0 + self.N
+            self.next_window = self.step = k0 + n
         st = self.final_status
         return EXIT_OK if st is not None and st.state in (st.FINISHED, st.FELL) else EXIT_FAILED
 
@@ -82,7 +88,8 @@ def main(argv=None) -> int:
         linger(node, executor)
         return code
 
-    return run_node(lambda: SupraspinalNode(params, not args.no_recorder), work)
+    duration = args.duration or params.duration_s or 30.0
+    return run_node(lambda: SupraspinalNode(params, not args.no_recorder, duration), work)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,141 @@
+"""`scbw report`: metrics checked against recordings with known answers, figures present,
+bad files refused with a clear message."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+from scbw_bringup.graph_io import open_channels
+from scbw_bringup.report import normative_joint, report
+from scbw_core import messages as M
+from scbw_core.recording import McapRecorder
+
+DT = 0.0005
+N = 30
+
+
+def synthetic_recording(path: Path, params, period=1.0, stance=0.6, speed=1.3, seconds=8.0, joint_curves=None,
+                        double_support=None):
+    """A recording of a made-up gait: right heel strikes every `period` s, stance `stance` of the
+    cycle, the left leg half a cycle later, hip moving forward at `speed`; joint angles follow
+    the given clinical curves (deg over 0..100 % of the cycle) or sinusoids."""
+    n = int(round(seconds / DT))
+    t = np.arange(n) * DT
+    q = np.zeros((n, 9))
+    qd = np.zeros((n, 9))
+    q[:, 0] = speed * t
+    qd[:, 0] = speed
+    q[:, 1] = 0.95
+    grf_x, grf_y = np.zeros((n, 4)), np.zeros((n, 4))
+    weight = 786.0
+    pct_grid = np.linspace(0, 100, 51)
+    for leg, shift in ((0, 0.0), (1, 0.5)):
+        phase = ((t / period) - shift) % 1.0
+        on = phase < stance
+        grf_y[:, 2 * leg] = np.where(on, weight * (0.6 + 0.4 * np.sin(np.pi * phase / stance)), 0.0)
+        grf_y[:, 2 * leg + 1] = np.where(on, 10.0, 0.0)
+        grf_x[:, 2 * leg] = np.where(on, -0.1 * weight * np.cos(np.pi * phase / stance), 0.0)
+        b = 3 + 3 * leg
+        for j, joint in enumerate(("hip", "knee", "ankle")):
+            if joint_curves is not None:
+                clin = np.interp(phase * 100, pct_grid, joint_curves[joint])
+            else:
+                clin = 20 * np.sin(2 * np.pi * phase + j)
+            rad = np.radians(clin)
+            # clinical -> model (report.Run.clinical): hip = q_h - pitch, knee = -q_k, ankle = q_a
+            q[:, b + j] = {0: rad, 1: -rad, 2: rad}[j]
+    R_t = np.stack([(grf_y[:, 0] + grf_y[:, 1]) > 0, (grf_y[:, 2] + grf_y[:, 3]) > 0], axis=1).astype(float)
+    rec = McapRecorder(path)
+    open_channels(rec)
+    rec.metadata("scbw", {"scenario": "synthetic", "description": "test", "source_files": [],
+                          "params": params.as_dict()})
+    act = np.zeros((n, 2, 9))
+    act[:, 0, 0] = np.clip(np.sin(2 * np.pi * t / period), 0, None)
+    for k0 in range(0, n, N):
+        sl = slice(k0, min(k0 + N, n))
+        last = k0 + N >= n
+        rec.write("/scbw/body_state", M.body_state_bytes(k0, DT, q[sl], qd[sl], grf_x[sl], grf_y[sl], R_t[sl], last),
+                  k0 * 500_000)
+        rec.write("/scbw/muscle_state", M.muscle_state_bytes(k0, DT, act[sl], act[sl] * 100), k0 * 500_000)
+        u_PG = np.zeros((sl.stop - sl.start, 2, 5))
+        rec.write("/scbw/spinal_state", M.spinal_state_bytes(k0, DT, u_PG, np.zeros((len(u_PG), 2))), k0 * 500_000)
+    rec.close()
+    return path
+
+
+def test_metrics_of_a_gait_with_known_answers(tmp_path, params):
+    speed_class = "Free"
+    curves = {j: normative_joint(j, speed_class)[3] for j in ("hip", "knee", "ankle")}
+    path = synthetic_recording(tmp_path / "syn.mcap", params, period=1.1, stance=0.62, speed=1.25,
+                               joint_curves=curves)
+    m = report(path, tmp_path / "rep", speed=speed_class)
+    assert m["stride_period_s"] == pytest.approx(1.1, abs=DT)
+    assert m["cadence_steps_per_min"] == pytest.approx(120 / 1.1, rel=1e-3)
+    assert m["speed_mps"] == pytest.approx(1.25, rel=1e-3)
+    assert m["stride_length_m"] == pytest.approx(1.25 * 1.1, rel=1e-3)
+    assert m["stance_fraction"] == pytest.approx(0.62, abs=0.002)
+    assert m["double_support_fraction"] == pytest.approx(2 * (0.62 - 0.5), abs=0.003)
+    for joint in ("hip", "knee", "ankle"):                      # the normative mean itself
+        assert m["joints_vs_normative"][joint]["correlation"] == pytest.approx(1.0, abs=1e-3)
+        assert m["joints_vs_normative"][joint]["rms_deg"] < 0.5
+    hs = m["events"]["right"]["heel_strike_s"]
+    assert np.allclose(np.diff(hs), 1.1, atol=DT)
+    assert m["limit_cycle_rms_deg"] == pytest.approx(0.0, abs=0.05)
+    assert m["convergence_time_s"] == pytest.approx(hs[0], abs=DT)
+    assert m["grf_bw"]["vertical_first_peak"] > 0.95 and m["grf_bw"]["horizontal_braking_peak"] < -0.05
+    for f in ("stick_figure.png", "phase_planes.png", "joint_angles.png", "activations.png", "ground_reaction.png",
+              "pulses.png", "index.html", "metrics.json"):
+        assert (tmp_path / "rep" / f).stat().st_size > 1000, f
+    html = (tmp_path / "rep" / "index.html").read_text()
+    assert all(f'src="{f}"' in html for f in m["figures"]) and "synthetic" in html
+
+
+def test_shifted_joint_curves_lower_the_correlation_and_compare_measures_the_difference(tmp_path, params):
+    curves = {j: normative_joint(j, "Free")[3] for j in ("hip", "knee", "ankle")}
+    shifted = {j: np.roll(c, 10) + 5.0 for j, c in curves.items()}
+    a = synthetic_recording(tmp_path / "a.mcap", params, joint_curves=curves)
+    b = synthetic_recording(tmp_path / "b.mcap", params, joint_curves=shifted)
+    m = report(b, tmp_path / "rep", other_path=a, speed="Free")
+    for joint in ("hip", "knee", "ankle"):
+        expect = float(np.sqrt(np.mean((shifted[joint] - curves[joint]) ** 2)))
+        assert m["compare"]["mean_cycle_rms_deg"][joint] == pytest.approx(expect, rel=0.05)
+        assert m["joints_vs_normative"][joint]["correlation"] < 0.95
+
+
+def run_report(*args):
+    return subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "report", *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_bad_files_get_clear_messages(tmp_path, params):
+    not_mcap = tmp_path / "x.mcap"
+    not_mcap.write_text("hello")
+    p = run_report(not_mcap)
+    assert p.returncode == 2 and "not an MCAP file" in p.stderr and "Traceback" not in p.stderr
+    p = run_report(tmp_path / "missing.mcap")
+    assert p.returncode == 2 and "no such file" in p.stderr
+    empty = McapRecorder(tmp_path / "empty.mcap")
+    open_channels(empty)
+    empty.close()
+    p = run_report(tmp_path / "empty.mcap")
+    assert p.returncode == 2 and "/scbw/body_state" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_truncated_recording_still_reports_what_it_holds(tmp_path, params):
+    path = synthetic_recording(tmp_path / "full.mcap", params, seconds=8.0)
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    p = run_report(cut, "--out", tmp_path / "rep")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["truncated"] is True and "truncated" in p.stderr
+    m = json.loads((tmp_path / "rep" / "metrics.json").read_text())
+    assert 2.0 < m["duration_s"] < 8.0

@@ -1,7 +1,6 @@
 """Parameter and scenario files: loading, validation, and the messages bad input gets."""
 from __future__ import annotations
 
-import json
 
 import pytest
 

@@ -162,20 +162,27 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
 DIVERGED_RATE = 100.0
 
 
-def fall_index(q: np.ndarray, qd: np.ndarray, params) -> tuple[int | None, bool]:
+def fall_index(q: np.ndarray, qd: np.ndarray, params, limits: tuple[float, float] | None = None
+               ) -> tuple[int | None, bool]:
     """(first sample where the body has fallen, diverged?) or (None, False), for samples q, qd (n, 9).
 
     A fall: the trunk COM below simulation.fall_height (choice C18); a divergence: any
-    generalised velocity beyond DIVERGED_RATE, or a non-finite state."""
-    r = params.anthropometry.com_from_lower_end_fraction[0] * params.anthropometry.h_t
+    generalised velocity beyond DIVERGED_RATE, or a non-finite state. `limits` (the trunk's
+    COM distance from the hip, the fall height) spares looking them up at every window."""
+    r, fall_height = limits or fall_limits(params)
     z_trunk = q[:, 1] + r * np.cos(q[:, 2])
-    low = np.flatnonzero(~(z_trunk >= params.simulation.fall_height))       # also catches NaN
+    low = np.flatnonzero(~(z_trunk >= fall_height))                          # also catches NaN
     wild = np.flatnonzero(~(np.abs(qd).max(axis=1) <= DIVERGED_RATE))
     if wild.size and (not low.size or wild[0] <= low[0]):
         return int(wild[0]), True
     if low.size:
         return int(low[0]), False
     return None, False
+
+
+def fall_limits(params) -> tuple[float, float]:
+    return (params.anthropometry.com_from_lower_end_fraction[0] * params.anthropometry.h_t,
+            params.simulation.fall_height)
 
 
 class BodyModel:
@@ -199,6 +206,7 @@ class BodyModel:
         al = params.ankle_limit
         self.coeffs = np.array([k.K_k, k.B_k, k.theta_min, k.theta_max, *self.ground.coeffs,
                                 1.0 if al.enabled else 0.0, al.theta_min, al.theta_max, al.K, al.B])
+        self._fall_limits = fall_limits(params)
         self.q0, self.qd0 = initial_state(params, self.kin)
         self.body.reset(self.q0, self.qd0)
         self.step = 0
@@ -238,7 +246,7 @@ class BodyModel:
 
     def fall_in(self, s: BodySamples) -> tuple[int | None, bool]:
         """(index of the first sample of s where the body has fallen, diverged?) or (None, False)."""
-        return fall_index(s.q, s.qd, self.params)
+        return fall_index(s.q, s.qd, self.params, self._fall_limits)
 
     def _no_ext(self, n: int) -> np.ndarray:
         if getattr(self, "_zeros_ext", None) is None or self._zeros_ext.shape[0] != n:

@@ -14,8 +14,8 @@ import time
 from scbw_core import cdr
 from scbw_core import messages as M
 from scbw_core.delay_line import window_steps
-from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, PeerGone, ScbwNode,
-                                   linger, load_or_exit, node_arguments, run_node, spin_until)
+from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, ScbwNode,
+                                   load_or_exit, node_arguments, run_and_linger, run_node, spin_until)
 
 from .body_model import BodyModel
 
@@ -75,7 +75,6 @@ class BodyNode(ScbwNode):
                 return EXIT_FAILED
             s = self.model.advance(u)                  # the last window may be shorter than N
             self.step = self.model.step
-            t = k0 * self.dt_ns
             fall, diverged = self.model.fall_in(s)
             last = fall is not None or self.model.step >= self.total
             self.state_pub.publish(M.body_state_bytes(k0, self.dt, s.q, s.qd, s.grf_x, s.grf_y, s.R_t, last))
@@ -104,16 +103,7 @@ def main(argv=None) -> int:
     params = load_or_exit(args.scenario, "scbw_body")
     duration = args.duration or params.duration_s or 30.0
 
-    def work(node, executor):
-        try:
-            code = node.run(executor)
-        except PeerGone as exc:
-            node.status(node._RunStatus.FAILED, f"stopped answering: {exc}")
-            code = EXIT_FAILED
-        linger(node, executor)
-        return code
-
-    return run_node(lambda: BodyNode(params, duration, not args.no_recorder), work)
+    return run_node(lambda: BodyNode(params, duration, not args.no_recorder), run_and_linger)
 
 
 if __name__ == "__main__":

@@ -2,8 +2,6 @@
 recorder so that both write the same bytes."""
 from __future__ import annotations
 
-import numpy as np
-
 from scbw_core import messages as M
 from scbw_core.messages import clock_batch, muscle_batch, spinal_batch
 from scbw_core.recording import McapRecorder, qos_yaml

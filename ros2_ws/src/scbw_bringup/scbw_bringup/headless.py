@@ -10,7 +10,6 @@ delay in steps. For window w (steps wN .. wN + N - 1):
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 

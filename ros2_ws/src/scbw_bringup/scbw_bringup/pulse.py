@@ -78,7 +78,6 @@ def build(args, params, t_now: float):
 
 def send(args, params) -> int:
     import rclpy
-    from rclpy.qos import QoSProfile
     from rosgraph_msgs.msg import Clock
     from scbw_msgs.msg import RunStatus, VoluntaryPulse
     from scbw_core.node_common import QOS_STATUS, QOS_STREAM

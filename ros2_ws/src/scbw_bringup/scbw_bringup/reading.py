@@ -1,7 +1,6 @@
 """Reading SCBW recordings (MCAP): the windows of each topic decoded into arrays."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +37,7 @@ def read_messages(path: str | Path, topics=None):
         try:
             for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
                 out.append((channel.topic, message.log_time, message.data))
-        except (McapError, EOFError, ValueError, OSError) as exc:
+        except (McapError, EOFError, ValueError, OSError):
             truncated = True
             if not out:
                 out = _scan(path, topics)

@@ -8,7 +8,6 @@ node fails or disappears, on Ctrl-C and on SIGTERM. Alone:
 from __future__ import annotations
 
 import importlib
-import json
 import struct
 import sys
 import time

@@ -145,6 +145,15 @@ class ScbwNode(Node):
         if gone:
             raise PeerGone(", ".join(gone))
 
+    # --- windows as they arrive -------------------------------------------------------------
+    def keep_window(self, kind, store: dict, data: bytes, topic: str) -> None:
+        """Store a window's bytes under its first step; a malformed one is logged and dropped."""
+        from . import cdr
+        try:
+            store[cdr.decode(kind, data)["first_step"]] = data
+        except cdr.CdrError as exc:
+            self.get_logger().error(f"malformed {topic} window ignored: {exc}")
+
     # --- matching ---------------------------------------------------------------------------
     def matched(self, publishers: dict, subscriptions: dict) -> bool:
         """True when each publisher has at least the given number of subscribers and each
@@ -164,6 +173,18 @@ def spin_until(node: ScbwNode, executor, condition, timeout_s: float | None = No
         if timeout_s is not None and time.monotonic() - t0 > timeout_s:
             return False
     return True
+
+
+def run_and_linger(node, executor) -> int:
+    """A node's `run(executor)`; a peer that disappears ends it with a FAILED status; then it
+    keeps serving for a moment so that its last messages arrive."""
+    try:
+        code = node.run(executor)
+    except PeerGone as exc:
+        node.status(node._RunStatus.FAILED, f"stopped answering: {exc}")
+        code = EXIT_FAILED
+    linger(node, executor)
+    return code
 
 
 def linger(node, executor, seconds: float = 0.5) -> None:

@@ -15,7 +15,7 @@ import sys
 from scbw_core import cdr
 from scbw_core import messages as M
 from scbw_core.delay_line import window_steps
-from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, PeerGone, ScbwNode, linger,
+from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, ScbwNode, run_and_linger,
                                    load_or_exit, node_arguments, run_node, spin_until)
 
 from .pulse_message import from_message
@@ -51,17 +51,11 @@ class SpinalNode(ScbwNode):
             s0 = M.body_arrays(cdr.decode(cdr.BODY_STATE, data)["samples"])
             self.cord = SpinalCord(self.params, s0["theta"][0], s0["R_t"][0])
 
-    def _keyed(self, kind, store, data: bytes, topic: str) -> None:
-        try:
-            store[cdr.decode(kind, data)["first_step"]] = data
-        except cdr.CdrError as exc:
-            self.get_logger().error(f"malformed {topic} window ignored: {exc}")
-
     def _on_state(self, data: bytes) -> None:
-        self._keyed(cdr.BODY_STATE, self.states, data, "/scbw/body_state")
+        self.keep_window(cdr.BODY_STATE, self.states, data, "/scbw/body_state")
 
     def _on_desc(self, data: bytes) -> None:
-        self._keyed(cdr.MUSCLE_COMMAND, self.descending, data, "/scbw/u_desc")
+        self.keep_window(cdr.MUSCLE_COMMAND, self.descending, data, "/scbw/u_desc")
 
     def _on_pulse(self, msg) -> None:
         label = f"pulse '{msg.id}'" if msg.id else "pulse"
@@ -131,17 +125,8 @@ def main(argv=None) -> int:
     args = node_arguments("scbw_spinal", argv)
     params = load_or_exit(args.scenario, "scbw_spinal")
 
-    def work(node, executor):
-        try:
-            code = node.run(executor)
-        except PeerGone as exc:
-            node.status(node._RunStatus.FAILED, f"stopped answering: {exc}")
-            code = EXIT_FAILED
-        linger(node, executor)
-        return code
-
     duration = args.duration or params.duration_s or 30.0
-    return run_node(lambda: SpinalNode(params, not args.no_recorder, duration), work)
+    return run_node(lambda: SpinalNode(params, not args.no_recorder, duration), run_and_linger)
 
 
 if __name__ == "__main__":

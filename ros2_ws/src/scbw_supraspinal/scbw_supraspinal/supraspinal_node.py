@@ -13,7 +13,7 @@ import sys
 from scbw_core import cdr
 from scbw_core import messages as M
 from scbw_core.delay_line import window_steps
-from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, PeerGone, ScbwNode, linger,
+from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, ScbwNode, run_and_linger,
                                    load_or_exit, node_arguments, run_node, spin_until)
 
 from .supraspinal import Supraspinal
@@ -44,10 +44,7 @@ class SupraspinalNode(ScbwNode):
                                      s["theta_tr_dot"][0], s["R_t"][0])
 
     def _on_state(self, data: bytes) -> None:
-        try:
-            self.states[cdr.decode(cdr.BODY_STATE, data)["first_step"]] = data
-        except cdr.CdrError as exc:
-            self.get_logger().error(f"malformed /scbw/body_state window ignored: {exc}")
+        self.keep_window(cdr.BODY_STATE, self.states, data, "/scbw/body_state")
 
     def run(self, executor) -> int:
         spin_until(self, executor, lambda: self.supra is not None and self.matched(self.expect, {}))
@@ -79,17 +76,8 @@ def main(argv=None) -> int:
     args = node_arguments("scbw_supraspinal", argv)
     params = load_or_exit(args.scenario, "scbw_supraspinal")
 
-    def work(node, executor):
-        try:
-            code = node.run(executor)
-        except PeerGone as exc:
-            node.status(node._RunStatus.FAILED, f"stopped answering: {exc}")
-            code = EXIT_FAILED
-        linger(node, executor)
-        return code
-
     duration = args.duration or params.duration_s or 30.0
-    return run_node(lambda: SupraspinalNode(params, not args.no_recorder, duration), work)
+    return run_node(lambda: SupraspinalNode(params, not args.no_recorder, duration), run_and_linger)
 
 
 if __name__ == "__main__":

@@ -37,6 +37,7 @@ SPEED_CLASSES = [("VerySlow", 0.0), ("Slow", 0.23), ("Free", 0.35), ("Fast", 0.4
 EMG_FOR = {"RF": "Rectus Femoris", "BFL": "Lateral Hamstrings", "BFS": "Lateral Hamstrings",
            "TA": "Anterior Tibialis", "GC": "Medial Gastrocnemius"}
 CONVERGED_DEG = 2.0          # a stride "has converged" when it differs from the next by less
+STANDARD_GRAVITY = 9.80665   # m/s^2
 
 
 # ----------------------------------------------------------------------------- loading
@@ -60,8 +61,10 @@ class Run:
 
     @property
     def weight(self) -> float:
+        """Body weight (N) for forces in body weights; a run without gravity uses standard gravity."""
         a = self.params.anthropometry
-        return a.m_t * float(np.sum(a.mass_fraction * np.array([1, 2, 2, 2]))) * self.params.simulation.gravity
+        g = self.params.simulation.gravity if self.params.simulation.gravity > 0 else STANDARD_GRAVITY
+        return a.m_t * float(np.sum(a.mass_fraction * np.array([1, 2, 2, 2]))) * g
 
     def clinical(self) -> np.ndarray:
         """(n, 2, 3) [hip, knee, ankle] of [right, left] in clinical degrees."""
@@ -432,7 +435,7 @@ def fig_activations(run: Run, cyc, speed: str, out: Path) -> Path | None:
         ax.set_ylabel(muscle, rotation=0, labelpad=18)
         ax.set_ylim(-0.05, 1.1)
         ax.set_yticks([])
-        if muscle in EMG_FOR or m == 0:
+        if (muscle in EMG_FOR or m == 0) and ax.get_legend_handles_labels()[0]:
             ax.legend(loc="upper right", fontsize=6)
     axs[-1].set_xlabel("gait cycle (%), right leg")
     fig.suptitle("Muscle activations (each scaled to its peak) beside normal on/off timing (grey bars)\n"

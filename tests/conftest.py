@@ -6,7 +6,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from scbw_core.params import load_params, load_scenario
@@ -44,7 +43,3 @@ def locked_body(params, free_joints, q, boxes=None):
     pb.setJointMotorControlArray(b.body.body, others, pb.VELOCITY_CONTROL, targetVelocities=[0.0] * len(others),
                                  forces=[1e7] * len(others), physicsClientId=b.body.client)
     return b
-
-
-def numeric(x):
-    return np.asarray(x, dtype=float)

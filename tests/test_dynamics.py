@@ -108,3 +108,13 @@ def test_contact_points_and_force_jacobian_match_pybullet(params):
             add_point_forces(lev, f, Q)
             assert np.allclose(Q, np.array(J_lin).T @ np.array([F[0], 0.0, F[1]]), atol=1e-9)
     body.close()
+
+
+def test_eq18_weights_from_appendix_A_differ_from_appendix_C(params):
+    """MODEL-NOTES: Eq. 18 with Appendix A gives p ~ [1.17 0.39 0.35], not C.1's [0.97 0.53 0.14];
+    the model uses C.1's (the values the author simulated)."""
+    from scbw_body.anthropometry import com_weights_eq18, from_params
+
+    p18 = com_weights_eq18(from_params(params))
+    assert p18 == pytest.approx([1.17, 0.39, 0.35], abs=0.01)
+    assert list(params.cerebrocerebellum.p) == [0.97, 0.53, 0.14]

@@ -93,7 +93,8 @@ def initial_state(params, kin: PlanarKinematics):
 
 
 def obstacle_boxes(params) -> np.ndarray:
-    """Ground obstacles as rows [x_start, x_end, height] (m); none on flat ground."""
+    """Ground obstacles as rows [x_start, x_end, height] (m) of f_gy(x) (Eq. 29): none on the
+    flat ground of ground.profile = "flat", the only profile a parameter file names so far."""
     return np.zeros((0, 3))
 
 

@@ -85,6 +85,3 @@ class Ground:
         f = np.zeros((pos.shape[0], 2))
         ground_reaction(np.asarray(pos, float), np.asarray(vel, float), self.boxes, *self.coeffs, self.state, f)
         return f
-
-    def height(self, x: float) -> float:
-        return ground_height(x, self.boxes)

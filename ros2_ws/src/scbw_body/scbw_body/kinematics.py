@@ -127,32 +127,6 @@ class PlanarKinematics:
                        pos, vel, lev)
         return pos, vel, lev
 
-    def trunk_com(self, q) -> tuple[float, float]:
-        r = self.anth.trunk.com_from_lower
-        return q[X] + r * math.sin(q[PITCH]), q[Z] + r * math.cos(q[PITCH])
-
-    def segment_coms(self, q) -> list[tuple[float, float, float]]:
-        """(mass, x, z) of the seven segments: trunk, then thigh, shank, foot of each leg."""
-        a = self.anth
-        out = [(a.trunk.mass, *self.trunk_com(q))]
-        for (ph, ps, pf) in self.segment_pitches(q):
-            kx = q[X] - self.L_th * math.sin(ph)
-            kz = q[Z] - self.L_th * math.cos(ph)
-            rt = a.thigh.length - a.thigh.com_from_lower
-            out.append((a.thigh.mass, q[X] - rt * math.sin(ph), q[Z] - rt * math.cos(ph)))
-            rs = a.shank.length - a.shank.com_from_lower
-            out.append((a.shank.mass, kx - rs * math.sin(ps), kz - rs * math.cos(ps)))
-            ax, az = kx - self.L_sh * math.sin(ps), kz - self.L_sh * math.cos(ps)
-            dx, dz = a.foot.com
-            out.append((a.foot.mass, ax + dx * math.cos(pf) + dz * math.sin(pf),
-                        az - dx * math.sin(pf) + dz * math.cos(pf)))
-        return out
-
-    def body_com(self, q) -> tuple[float, float]:
-        segs = self.segment_coms(q)
-        m = sum(s[0] for s in segs)
-        return sum(s[0] * s[1] for s in segs) / m, sum(s[0] * s[2] for s in segs) / m
-
     def joint_positions(self, q) -> list[tuple[float, float]]:
         """Stick-figure points: trunk top, hip, then knee, ankle, heel, toe of each leg."""
         a = self.anth

@@ -42,7 +42,6 @@ class RecorderNode(ScbwNode):
             qos = QOS_LATCHED if t.name == "/scbw/initial_state" else QOS_STREAM
             self.create_subscription(msg_class(t.type), t.name, lambda data, topic=t.name: self._on(topic, data),
                                      qos, raw=True)
-        self.expected = {"/scbw/body_state": 1, "/scbw/u_alpha": 1, "/scbw/u_desc": 1}
 
     def _on(self, topic: str, data: bytes) -> None:
         if self.rec.closed:

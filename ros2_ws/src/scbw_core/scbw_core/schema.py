@@ -169,7 +169,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "B_gx": num("N s/m", 0.0),
         "mu_k": num("", 0.0),
         "mu_s": num("", 0.0),
-        "profile": choice("flat", "obstacle"),
+        "profile": choice("flat"),
     },
     "delays": {
         "T_pr": vec(3, "s", 0.0, 1.0),

@@ -207,6 +207,7 @@ def test_replay_sends_the_recorded_bytes_in_order_on_time(tmp_path):
     arrival = np.array([a for a, _, _ in got])
     log = np.array([log_of[(t, d)] for _, t, d in got]) * 1e-9
     error = (arrival - arrival[0]) - (log - log[0])                # delivery vs recorded timing, rate 1
+    print(f"replay timing: max deviation {1e3 * np.max(np.abs(error - np.median(error))):.2f} ms over {len(got)} messages")
     assert np.max(np.abs(error - np.median(error))) < 0.005, np.max(np.abs(error - np.median(error)))
 
 

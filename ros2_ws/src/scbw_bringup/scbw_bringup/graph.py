@@ -62,11 +62,11 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
             print(f"scbw: {params.scenario_name}, {duration:g} s simulated, graph of {len(NODES)} processes, "
                   f"recording to {out}", file=sys.stderr)
         body = procs["scbw_body"]
-        failed = None
+        failed: str | None = None
         while body.poll() is None and not interrupted:
             for name, p in procs.items():
-                if p.poll() is not None and p.returncode not in (EXIT_OK,):
-                    failed = failed or name
+                if p.poll() is not None and p.returncode not in (EXIT_OK,) and failed is None:
+                    failed = name                       # the first node to end abnormally
             if failed and time.perf_counter() - t0 > 0:
                 # the others notice a dead node within 2 s (heartbeats); give them that long
                 deadline = time.monotonic() + 3.0
@@ -122,9 +122,17 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         return EXIT_INTERRUPTED, summary
     if codes["scbw_body"] in (EXIT_OK, EXIT_FELL) and all(c == EXIT_OK for n, c in codes.items() if n != "scbw_body"):
         return EXIT_OK, summary
-    bad = [n for n, c in codes.items() if c not in (EXIT_OK, EXIT_FELL)]
-    print(f"scbw: the run failed (exit codes: {codes}); nodes that failed: {', '.join(bad)}", file=sys.stderr)
+    first = f"; {failed} ended first ({_how(codes[failed])})" if failed else ""
+    print(f"scbw: the run failed{first} (exit codes: {codes})", file=sys.stderr)
     return EXIT_FAILED, summary
+
+
+def _how(code: int | None) -> str:
+    if code is None:
+        return "still running"
+    if code < 0:
+        return f"killed by signal {-code}"
+    return f"exit code {code}"
 
 
 def _statuses(messages):

@@ -65,20 +65,24 @@ def main(argv=None) -> int:
                           extra=lambda ap: ap.add_argument("--out", required=True, help="MCAP file to write"))
     params = load_or_exit(args.scenario, "scbw_recorder")
 
+    def drain(node, executor, seconds=1.0):
+        """Keep recording a moment: what is in flight, and the other nodes' last statuses."""
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < seconds:
+            executor.spin_once(timeout_sec=0.02)
+
     def work(node, executor):
         code = EXIT_OK
         try:
             while node.final_status is None:
                 executor.spin_once(timeout_sec=0.05)
                 node.check_peers()
-            # the run has ended: collect what is still in flight, then close
-            t0 = time.monotonic()
-            while time.monotonic() - t0 < 1.0:
-                executor.spin_once(timeout_sec=0.02)
+            drain(node, executor)                   # the run has ended
             st = node.final_status
             code = EXIT_OK if st.state in (st.FINISHED, st.FELL) else EXIT_FAILED
         except PeerGone as exc:
             node.status(node._RunStatus.FAILED, f"stopped answering: {exc}")
+            drain(node, executor)
             code = EXIT_FAILED
         finally:
             node.close()

@@ -42,9 +42,10 @@ class BodyNode(ScbwNode):
         self.state_pub = self.create_publisher(BodyState, "/scbw/body_state", QOS_STREAM)
         self.muscle_pub = self.create_publisher(MuscleState, "/scbw/muscle_state", QOS_STREAM)
         self.clock_pub = self.create_publisher(Clock, "/clock", QOS_STREAM)
-        self.create_subscription(MuscleCommand, "/scbw/u_alpha", self._on_u_alpha, QOS_STREAM, raw=True)
-        self.expect = {self.state_pub: 2 + with_recorder, self.muscle_pub: int(with_recorder),
-                       self.clock_pub: int(with_recorder)}
+        u_alpha = self.create_subscription(MuscleCommand, "/scbw/u_alpha", self._on_u_alpha, QOS_STREAM, raw=True)
+        self.ready_pubs = {self.state_pub: 2 + with_recorder, self.muscle_pub: int(with_recorder),
+                           self.clock_pub: int(with_recorder)}
+        self.ready_subs = {u_alpha: 1}
 
     def _on_u_alpha(self, data: bytes) -> None:
         try:
@@ -56,8 +57,7 @@ class BodyNode(ScbwNode):
 
     def run(self, executor) -> int:
         self.status(self._RunStatus.STARTING, f"waiting for {', '.join(self.peers)}")
-        spin_until(self, executor, lambda: self.matched(self.expect, {"/scbw/u_alpha": 1})
-                   and all(p in self.last_seen for p in self.peers))
+        spin_until(self, executor, lambda: self.ready() and self.peers_ready())
         s0 = self.model.initial_samples()
         self.initial_pub.publish(M.body_state_bytes(0, self.dt, s0.q, s0.qd, s0.grf_x, s0.grf_y, s0.R_t))
         self.status(self._RunStatus.RUNNING, f"{self.total} steps of {self.dt} s, windows of {self.N}")

@@ -93,13 +93,19 @@ def send(args, params) -> int:
     pulse_id = args.id or f"pulse-{int(time.time() * 1000) % 100000}"
     node.create_subscription(RunStatus, "/scbw/status",
                              lambda m: answers.append(m) if f"'{pulse_id}'" in m.message else None, QOS_STATUS)
+    def spinal_matched() -> bool:
+        """The spinal node subscribes, and every subscriber in the graph is matched to us."""
+        subs = node.get_subscriptions_info_by_topic("/scbw/voluntary_pulse")
+        return (any(s.node_name == "scbw_spinal" for s in subs)
+                and pub.get_subscription_count() >= len(subs))
+
     try:
         t0 = time.monotonic()
-        while ("t" not in latest or pub.get_subscription_count() < 1) and time.monotonic() - t0 < WAIT_FOR_GRAPH_S:
+        while ("t" not in latest or not spinal_matched()) and time.monotonic() - t0 < WAIT_FOR_GRAPH_S:
             rclpy.spin_once(node, timeout_sec=0.05)
-        if "t" not in latest or pub.get_subscription_count() < 1:
-            print("scbw pulse: error: no running graph answered (no /clock, or nobody subscribes to "
-                  "/scbw/voluntary_pulse)", file=sys.stderr)
+        if "t" not in latest or not spinal_matched():
+            print("scbw pulse: error: no running graph answered (no /clock, or no scbw_spinal node "
+                  "subscribing to /scbw/voluntary_pulse)", file=sys.stderr)
             return 1
         onset, duration, amplitude, W_V, theta_th = build(args, params, latest["t"])
         msg = VoluntaryPulse(id=pulse_id, onset=float(onset), duration=float(duration), amplitude=float(amplitude))

@@ -40,8 +40,10 @@ class RecorderNode(ScbwNode):
                                    "source_files": list(params.source_files), "params": params.as_dict()})
         for t in TOPICS:
             qos = QOS_LATCHED if t.name == "/scbw/initial_state" else QOS_STREAM
-            self.create_subscription(msg_class(t.type), t.name, lambda data, topic=t.name: self._on(topic, data),
-                                     qos, raw=True)
+            sub = self.create_subscription(msg_class(t.type), t.name, lambda data, topic=t.name: self._on(topic, data),
+                                           qos, raw=True)
+            if t.windowed:                      # the stream topics must reach the file from the start
+                self.ready_subs[sub] = 1
 
     def _on(self, topic: str, data: bytes) -> None:
         if self.rec.closed:

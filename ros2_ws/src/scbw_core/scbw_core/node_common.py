@@ -93,6 +93,10 @@ class ScbwNode(Node):
         self.create_subscription(RunStatus, "/scbw/status", self._on_status, QOS_STREAM)
         self.create_timer(HEARTBEAT_PERIOD_S, self._beat)
         self.started = time.monotonic()
+        self.peer_state: dict[str, int] = {}
+        # readiness: {publisher: matched subscriptions needed}, {subscription: matched publishers needed}
+        self.ready_pubs: dict = {}
+        self.ready_subs: dict = {}
 
     # --- status and liveness -------------------------------------------------------------
     def _stamp(self, msg):
@@ -112,13 +116,24 @@ class ScbwNode(Node):
         else:
             self.get_logger().info(text)
 
+    def ready(self) -> bool:
+        """All of this node's publishers and subscriptions are matched to their peers (counted on
+        both ends, so that a node that is gone but not yet forgotten by discovery cannot pass)."""
+        return (all(p.get_subscription_count() >= n for p, n in self.ready_pubs.items())
+                and all(s.get_publisher_count() >= n for s, n in self.ready_subs.items()))
+
+    def peers_ready(self) -> bool:
+        return all(self.peer_state.get(p) == self._RunStatus.RUNNING for p in self.peers)
+
     def _beat(self) -> None:
-        msg = self._RunStatus(node=self.get_name(), state=self._RunStatus.RUNNING, step=self.step)
+        state = self._RunStatus.RUNNING if self.ready() else self._RunStatus.STARTING
+        msg = self._RunStatus(node=self.get_name(), state=state, step=self.step)
         self._stamp(msg)
         self.heartbeat_pub.publish(msg)
 
     def _on_heartbeat(self, msg) -> None:
         self.last_seen[msg.node] = time.monotonic()
+        self.peer_state[msg.node] = msg.state
 
     def _on_status(self, msg) -> None:
         self.last_seen[msg.node] = time.monotonic()
@@ -154,12 +169,6 @@ class ScbwNode(Node):
         except cdr.CdrError as exc:
             self.get_logger().error(f"malformed {topic} window ignored: {exc}")
 
-    # --- matching ---------------------------------------------------------------------------
-    def matched(self, publishers: dict, subscriptions: dict) -> bool:
-        """True when each publisher has at least the given number of subscribers and each
-        subscribed topic at least the given number of publishers."""
-        return (all(pub.get_subscription_count() >= n for pub, n in publishers.items())
-                and all(self.count_publishers(topic) >= n for topic, n in subscriptions.items()))
 
 
 def spin_until(node: ScbwNode, executor, condition, timeout_s: float | None = None) -> bool:

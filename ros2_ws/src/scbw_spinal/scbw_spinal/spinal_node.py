@@ -40,11 +40,12 @@ class SpinalNode(ScbwNode):
         self.batches = M.Batcher()
         self.u_alpha_pub = self.create_publisher(MuscleCommand, "/scbw/u_alpha", QOS_STREAM)
         self.spinal_pub = self.create_publisher(SpinalState, "/scbw/spinal_state", QOS_STREAM)
-        self.create_subscription(BodyState, "/scbw/initial_state", self._on_initial, QOS_LATCHED, raw=True)
-        self.create_subscription(BodyState, "/scbw/body_state", self._on_state, QOS_STREAM, raw=True)
-        self.create_subscription(MuscleCommand, "/scbw/u_desc", self._on_desc, QOS_STREAM, raw=True)
+        subs = [self.create_subscription(BodyState, "/scbw/initial_state", self._on_initial, QOS_LATCHED, raw=True),
+                self.create_subscription(BodyState, "/scbw/body_state", self._on_state, QOS_STREAM, raw=True),
+                self.create_subscription(MuscleCommand, "/scbw/u_desc", self._on_desc, QOS_STREAM, raw=True)]
         self.create_subscription(VoluntaryPulse, "/scbw/voluntary_pulse", self._on_pulse, QOS_STREAM)
-        self.expect = {self.u_alpha_pub: 1 + with_recorder, self.spinal_pub: int(with_recorder)}
+        self.ready_pubs = {self.u_alpha_pub: 1 + with_recorder, self.spinal_pub: int(with_recorder)}
+        self.ready_subs = {s: 1 for s in subs}
 
     def _on_initial(self, data: bytes) -> None:
         if self.cord is None:
@@ -90,7 +91,7 @@ class SpinalNode(ScbwNode):
         return bool(cdr.decode(cdr.BODY_STATE, self.states[step0])["last_window"])
 
     def run(self, executor) -> int:
-        spin_until(self, executor, lambda: self.cord is not None and self.matched(self.expect, {"/scbw/u_desc": 1}))
+        spin_until(self, executor, lambda: self.cord is not None and self.ready())
         self.status(self._RunStatus.RUNNING)
         while True:
             k0 = self.next_window

@@ -33,9 +33,10 @@ class SupraspinalNode(ScbwNode):
         self.states: dict[int, bytes] = {}
         self.next_window = 0
         self.desc_pub = self.create_publisher(MuscleCommand, "/scbw/u_desc", QOS_STREAM)
-        self.create_subscription(BodyState, "/scbw/initial_state", self._on_initial, QOS_LATCHED, raw=True)
-        self.create_subscription(BodyState, "/scbw/body_state", self._on_state, QOS_STREAM, raw=True)
-        self.expect = {self.desc_pub: 1 + with_recorder}
+        subs = [self.create_subscription(BodyState, "/scbw/initial_state", self._on_initial, QOS_LATCHED, raw=True),
+                self.create_subscription(BodyState, "/scbw/body_state", self._on_state, QOS_STREAM, raw=True)]
+        self.ready_pubs = {self.desc_pub: 1 + with_recorder}
+        self.ready_subs = {s: 1 for s in subs}
 
     def _on_initial(self, data: bytes) -> None:
         if self.supra is None:
@@ -47,7 +48,7 @@ class SupraspinalNode(ScbwNode):
         self.keep_window(cdr.BODY_STATE, self.states, data, "/scbw/body_state")
 
     def run(self, executor) -> int:
-        spin_until(self, executor, lambda: self.supra is not None and self.matched(self.expect, {}))
+        spin_until(self, executor, lambda: self.supra is not None and self.ready())
         self.status(self._RunStatus.RUNNING)
         while True:
             k0 = self.next_window

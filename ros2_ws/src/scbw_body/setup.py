@@ -16,4 +16,7 @@ setup(
     maintainer_email="scbw-maintainers@example.org",
     description="SCBW planar body: PyBullet 7-segment biped, 18 muscles, EC(s), knee lock, heel/toe ground model (Jo 2008, Sections 2.1, Appendices A-B).",
     license="Apache-2.0",
+    entry_points={
+        "console_scripts": ["scbw_body_node = scbw_body.body_node:main"],
+    },
 )

@@ -17,6 +17,6 @@ setup(
     description="SCBW runs: headless runner, command line, benchmarks, tuning.",
     license="Apache-2.0",
     entry_points={
-        'console_scripts': ['scbw = scbw_bringup.cli:main'],
+        'console_scripts': ['scbw = scbw_bringup.cli:main', 'scbw_recorder_node = scbw_bringup.recorder_node:main'],
     },
 )

@@ -16,4 +16,7 @@ setup(
     maintainer_email="scbw-maintainers@example.org",
     description="SCBW spinal cord: five-pulse pattern generator, W_PG synergies, segmental reflex, alpha-motor summation, voluntary pulses (Jo 2008, Sections 2.2.1, 2.2.4).",
     license="Apache-2.0",
+    entry_points={
+        "console_scripts": ["scbw_spinal_node = scbw_spinal.spinal_node:main"],
+    },
 )

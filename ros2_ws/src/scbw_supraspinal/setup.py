@@ -16,4 +16,7 @@ setup(
     maintainer_email="scbw-maintainers@example.org",
     description="SCBW supraspinal system: cerebro-cerebellar COM channel and vestibulospinal trunk reflex (Jo 2008, Section 2.2.2).",
     license="Apache-2.0",
+    entry_points={
+        "console_scripts": ["scbw_supraspinal_node = scbw_supraspinal.supraspinal_node:main"],
+    },
 )

@@ -181,6 +181,13 @@ def fall_index(q: np.ndarray, qd: np.ndarray, params, limits: tuple[float, float
     return None, False
 
 
+def end_message(fall_time: float | None, diverged: bool, t_end: float) -> str:
+    """The body's last status text: how and when the run ended (body node and headless alike)."""
+    if fall_time is not None:
+        return f"the body {'diverged (numerically)' if diverged else 'fell'} at t = {fall_time:.4f} s"
+    return f"t = {t_end:.3f} s"
+
+
 def fall_limits(params) -> tuple[float, float]:
     return (params.anthropometry.com_from_lower_end_fraction[0] * params.anthropometry.h_t,
             params.simulation.fall_height)

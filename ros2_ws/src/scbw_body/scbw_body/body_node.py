@@ -17,7 +17,7 @@ from scbw_core.delay_line import window_steps
 from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, ScbwNode,
                                    load_or_exit, node_arguments, run_and_linger, run_node, spin_until)
 
-from .body_model import BodyModel
+from .body_model import BodyModel, end_message
 
 EXIT_FELL = 3
 PROGRESS_EVERY_S = 5.0          # simulated seconds between progress lines
@@ -91,10 +91,9 @@ class BodyNode(ScbwNode):
                 print(f"  t = {t_sim:6.1f} s   distance {s.q[-1, 0]:6.2f} m   {t_sim / wall:5.1f}x real time",
                       file=sys.stderr, flush=True)
             if fall is not None:
-                what = "diverged (numerically)" if diverged else "fell"
-                self.status(self._RunStatus.FELL, f"the body {what} at t = {(k0 + fall) * self.dt:.4f} s")
+                self.status(self._RunStatus.FELL, end_message((k0 + fall) * self.dt, diverged, 0.0))
                 return EXIT_FELL
-        self.status(self._RunStatus.FINISHED, f"t = {self.model.step * self.dt:.3f} s")
+        self.status(self._RunStatus.FINISHED, end_message(None, False, self.model.step * self.dt))
         return EXIT_OK
 
 

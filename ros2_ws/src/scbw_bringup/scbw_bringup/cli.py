@@ -156,16 +156,6 @@ def cmd_pulse(args) -> int:
     params = load_scenario(args.scenario)
     try:
         check_cli_values(args)
-        if not args.preset and (args.leg is None or args.weights is None or args.duration is None):
-            raise PulseArgumentError("give --preset kick|step_over, or --leg, --weights and --duration")
-        if args.leg is not None and args.leg not in ("right", "left"):
-            raise PulseArgumentError(f"--leg: expected 'right' or 'left', got '{args.leg}'")
-        if args.weights is not None:
-            from .pulse import numbers
-            numbers(args.weights, 9, "--weights")
-        if args.threshold is not None:
-            from .pulse import numbers
-            numbers(args.threshold, 3, "--threshold")
     except PulseArgumentError as exc:
         print(f"scbw pulse: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

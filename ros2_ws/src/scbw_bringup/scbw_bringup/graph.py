@@ -98,7 +98,7 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
                 p.kill()
 
     codes = {n: p.returncode for n, p in procs.items()}
-    summary = None
+    summary, messages = None, None
     try:
         messages, truncated, _ = read_messages(out)
         b = body_run(messages)
@@ -115,7 +115,7 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         summary["node_exit_codes"] = codes
     except RecordingError as exc:
         print(f"scbw: the recording could not be read: {exc}", file=sys.stderr)
-    final = _final_message_from_file(out)
+    final = _final_message(messages) if messages is not None else _final_message_from_file(out)
     if final:
         print(f"scbw: {final}", file=sys.stderr)
     if interrupted:

@@ -63,11 +63,7 @@ def build(args, params, t_now: float):
         duration = args.duration if args.duration is not None else p["duration"]
         amplitude = args.amplitude if args.amplitude is not None else params.pattern_generator.m_PG
         onset = args.at if args.at is not None else next_swing_onset(params, t_now)
-    else:
-        if args.leg not in ("right", "left"):
-            raise PulseArgumentError(f"--leg: expected 'right' or 'left', got '{args.leg}'")
-        if args.weights is None or args.duration is None:
-            raise PulseArgumentError("a custom pulse needs --leg, --weights w1,...,w9 and --duration S (or use --preset)")
+    else:                                   # check_cli_values has vetted the custom pulse's arguments
         W_V = {args.leg: numbers(args.weights, 9, "--weights")}
         theta_th = {args.leg: numbers(args.threshold, 3, "--threshold")} if args.threshold else {}
         duration = args.duration
@@ -138,6 +134,17 @@ def send(args, params) -> int:
 
 
 def check_cli_values(args) -> None:
+    """Every check of the command line, before any ROS node starts; raises PulseArgumentError.
+    With --allow-malformed, NaN and non-positive values pass (for the spinal node to refuse);
+    a leg or a list the message cannot carry never does."""
+    if not args.preset and (args.leg is None or args.weights is None or args.duration is None):
+        raise PulseArgumentError("give --preset kick|step_over, or --leg, --weights and --duration")
+    if args.leg is not None and args.leg not in ("right", "left"):
+        raise PulseArgumentError(f"--leg: expected 'right' or 'left', got '{args.leg}'")
+    if args.weights is not None:
+        numbers(args.weights, 9, "--weights")
+    if args.threshold is not None:
+        numbers(args.threshold, 3, "--threshold")
     for name in ("duration", "amplitude", "at"):
         v = getattr(args, name)
         if v is not None and not math.isfinite(v) and not args.allow_malformed:

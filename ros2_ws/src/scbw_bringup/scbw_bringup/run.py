@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from scbw_body.body_model import LEG_JOINTS_IN_Q
+from scbw_body.body_model import LEG_JOINTS_IN_Q, end_message
 from scbw_body.ground import contact_signal
 
 from . import gait
@@ -72,10 +72,6 @@ def _record_final_status(recorder, sim) -> None:
     st = RunStatus(node="scbw_body", step=sim.body.step)
     t = sim.body.step * round(sim.dt * 1e9)
     st.header.stamp.sec, st.header.stamp.nanosec = t // 1_000_000_000, t % 1_000_000_000
-    if sim.fell:
-        st.state = RunStatus.FELL
-        st.message = f"the body {'diverged (numerically)' if sim.diverged else 'fell'} at t = {sim.fall_time:.4f} s"
-    else:
-        st.state = RunStatus.FINISHED
-        st.message = f"t = {sim.t:.3f} s"
+    st.state = RunStatus.FELL if sim.fell else RunStatus.FINISHED
+    st.message = end_message(sim.fall_time if sim.fell else None, sim.diverged, sim.t)
     recorder.write("/scbw/status", serialize_message(st), t)

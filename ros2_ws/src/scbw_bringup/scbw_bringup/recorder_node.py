@@ -12,8 +12,8 @@ import struct
 import sys
 import time
 
-from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, PeerGone, ScbwNode, load_or_exit,
-                                   node_arguments, run_node)
+from scbw_core.node_common import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, QOS_LATCHED, QOS_STREAM, Interrupted, PeerGone,
+                                   ScbwNode, load_or_exit, node_arguments, run_node)
 from scbw_core.recording import McapRecorder
 from scbw_core.topics import TOPICS
 
@@ -73,13 +73,18 @@ def main(argv=None) -> int:
         while time.monotonic() - t0 < seconds:
             executor.spin_once(timeout_sec=0.02)
 
+    interrupted = Interrupted()
+
     def work(node, executor):
         code = EXIT_OK
         try:
-            while node.final_status is None:
+            while node.final_status is None and not interrupted.set:
                 executor.spin_once(timeout_sec=0.05)
                 node.check_peers()
-            drain(node, executor)                   # the run has ended
+            drain(node, executor)                   # the run has ended: what is still in flight
+            if interrupted.set:
+                node.status(node._RunStatus.FAILED, "interrupted")
+                return EXIT_INTERRUPTED
             st = node.final_status
             code = EXIT_OK if st.state in (st.FINISHED, st.FELL) else EXIT_FAILED
         except PeerGone as exc:
@@ -97,7 +102,7 @@ def main(argv=None) -> int:
         return holder["node"]
 
     try:
-        return run_node(make, work)
+        return run_node(make, work, on_signal=interrupted)
     finally:
         if "node" in holder:                # Ctrl-C / SIGTERM: still a finalised file
             holder["node"].close()

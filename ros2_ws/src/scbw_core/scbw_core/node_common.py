@@ -11,6 +11,7 @@ import time
 
 import rclpy
 import rclpy.executors
+import rclpy.signals
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
@@ -203,13 +204,29 @@ def linger(node, executor, seconds: float = 0.5) -> None:
         executor.spin_once(timeout_sec=0.02)
 
 
-def run_node(make_node, work) -> int:
+class Interrupted:
+    """Ctrl-C or SIGTERM noticed by a flag instead of an exception (see run_node's `on_signal`)."""
+
+    def __init__(self):
+        self.set = False
+
+    def __call__(self, *_):
+        self.set = True
+
+
+def run_node(make_node, work, on_signal: Interrupted | None = None) -> int:
     """rclpy boilerplate: init, build, run `work(node, executor)` (returns an exit code), clean up;
-    Ctrl-C and SIGTERM end it cleanly."""
+    Ctrl-C and SIGTERM end it cleanly: by KeyboardInterrupt, or, with `on_signal`, by setting
+    that flag while rclpy keeps running (for a node that must finish its work, the recorder)."""
     import signal
 
-    rclpy.init()
-    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    if on_signal is None:
+        rclpy.init()
+        signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    else:
+        rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        signal.signal(signal.SIGINT, on_signal)
+        signal.signal(signal.SIGTERM, on_signal)
     node = None
     code = EXIT_FAILED
     try:

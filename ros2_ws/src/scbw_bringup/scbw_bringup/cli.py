@@ -44,6 +44,23 @@ def positive_int(text: str) -> int:
     return v
 
 
+def non_negative_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got '{text}'") from None
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got '{text}'")
+    return v
+
+
+def positive_float(text: str) -> float:
+    v = non_negative_float(text)
+    if v == 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got '{text}'")
+    return v
+
+
 def output_file(text: str) -> Path:
     p = Path(text)
     parent = p.parent if str(p.parent) else Path(".")
@@ -109,10 +126,15 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--duration", type=positive_seconds, default=10.0)
     tune.add_argument("--generations", type=positive_int, default=60)
     tune.add_argument("--popsize", type=positive_int, default=10)
-    tune.add_argument("--sigma", type=float, default=0.25, help="initial step, fraction of each range")
+    tune.add_argument("--sigma", type=positive_float, default=0.25, help="initial step, fraction of each range")
     tune.add_argument("--seed", type=positive_int, default=1)
-    tune.add_argument("--target-speed", type=float, default=1.2, help="m/s")
+    tune.add_argument("--target-speed", type=positive_float, default=1.2, help="m/s")
     tune.add_argument("--workers", type=positive_int, default=2)
+    tune.add_argument("--dt-halving", action="store_true",
+                      help="also run every candidate at half the physics step; the worse run counts")
+    tune.add_argument("--posture-weight", type=non_negative_float, default=0.0,
+                      help="weight of the posture term (stance knee flexion beyond 20 deg, trunk lean "
+                           "beyond 9 deg, ankle resting on its range limit); 0 = off")
     tune.add_argument("--out", type=output_file, default=Path("tune-best.json"))
     return ap
 
@@ -201,7 +223,8 @@ def cmd_tune(args) -> int:
         raise ParamError(f"{args.scenario}: the scenario has no [free] table of parameters to tune")
     from .tune import tune
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,
-                args.target_speed, args.out, workers=args.workers)
+                args.target_speed, args.out, workers=args.workers,
+                dt_halving=args.dt_halving, posture_weight=args.posture_weight)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

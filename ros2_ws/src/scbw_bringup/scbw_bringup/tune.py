@@ -18,7 +18,33 @@ import numpy as np
 from scbw_core.params import Params
 
 
-def evaluate(params: Params, duration: float, target_speed: float) -> tuple[float, dict]:
+KNEE_STANCE_MAX = 0.35       # rad: normative stance knee flexion peaks near 20 deg (data/normative)
+TRUNK_PITCH_MAX = 0.15       # rad: an upright trunk leans less than ~9 deg
+LIMIT_MARGIN = 0.035         # rad: within 2 deg of the ankle range limit (A1) counts as resting on it
+
+
+def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
+    """Human-likeness of a run's posture, for the tuner's optional posture term:
+    knee_excess = mean over stance samples of the knee flexion beyond KNEE_STANCE_MAX (rad),
+    trunk_excess = mean |trunk pitch| beyond TRUNK_PITCH_MAX (rad),
+    ankle_at_limit = fraction of leg samples with the ankle within LIMIT_MARGIN of a limit of A1."""
+    from scbw_body.body_model import LEG_JOINTS_IN_Q
+    from scbw_body.ground import contact_signal
+
+    theta = q[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+    stance = contact_signal(grf_y[:, 0::2], grf_y[:, 1::2]) > 0.0
+    flex = np.clip(-theta[..., 1] - KNEE_STANCE_MAX, 0.0, None)
+    knee_excess = float(flex[stance].mean()) if stance.any() else 0.0
+    trunk_excess = float(np.clip(np.abs(q[:, 2]) - TRUNK_PITCH_MAX, 0.0, None).mean())
+    lim = params.ankle_limit
+    ankle = theta[..., 0]
+    at_limit = (ankle > lim.theta_max - LIMIT_MARGIN) | (ankle < lim.theta_min + LIMIT_MARGIN)
+    return {"knee_excess_rad": knee_excess, "trunk_excess_rad": trunk_excess,
+            "ankle_at_limit": float(at_limit.mean()) if lim.enabled else 0.0}
+
+
+def evaluate(params: Params, duration: float, target_speed: float,
+             posture_weight: float = 0.0) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -26,7 +52,8 @@ def evaluate(params: Params, duration: float, target_speed: float) -> tuple[floa
            that follows one of the same foot (a walk, not hopping)
          + for a run that does not fall: 10 x |mean speed - target| (m/s) + the limit-cycle RMS
            (deg, capped at 30) + 10 x the stride period's relative mismatch with 1/f_PG
-           (the gait should be entrained by the pattern generator) + 10 if strikes do not alternate.
+           (the gait should be entrained by the pattern generator) + 10 if strikes do not alternate
+         + posture_weight x (knee_excess + trunk_excess (rad) + ankle_at_limit) of posture_terms.
     """
     from .headless import Simulation
     from .run import summary_of
@@ -35,6 +62,9 @@ def evaluate(params: Params, duration: float, target_speed: float) -> tuple[floa
     try:
         sim.run(duration)
         s = summary_of(sim)
+        if posture_weight:
+            a = sim.rec.arrays()
+            s["posture"] = posture_terms(params, a["q"], a["grf_y"])
     finally:
         sim.close()
     if s["diverged"]:
@@ -43,6 +73,8 @@ def evaluate(params: Params, duration: float, target_speed: float) -> tuple[floa
     walked = min(max(s["distance_m"], 0.0), 2.0 * target_speed * t_end)   # a diverging run earns nothing
     cost = 10.0 * max(target_speed * duration - walked, 0.0) + 10.0 * (duration - t_end)
     cost += 100.0 * s["flight_fraction"] + 5.0 * s["alternation_errors"]    # walking, not hopping
+    if posture_weight:
+        cost += posture_weight * sum(s["posture"].values())
     if not s["fell"]:
         cost += 10.0 * abs(s["mean_speed_mps"] - target_speed)
         rms = s["limit_cycle_rms_deg"]
@@ -54,16 +86,32 @@ def evaluate(params: Params, duration: float, target_speed: float) -> tuple[floa
     return cost, s
 
 
+def evaluate_robust(params: Params, duration: float, target_speed: float, dt_halving: bool,
+                    posture_weight: float = 0.0) -> tuple[float, dict]:
+    """evaluate(); with dt_halving, also at half the physics step, and the worse of the two
+    counts (a gait that only exists at one step size is a numerical accident, not a gait:
+    acceptance test 4 of the walking issue)."""
+    cost, s = evaluate(params, duration, target_speed, posture_weight)
+    if not dt_halving or cost >= 1e4:
+        return cost, s
+    half = params.with_values({"simulation.dt": params.simulation.dt / 2.0}, origin="tuning candidate at dt/2")
+    cost2, s2 = evaluate(half, duration, target_speed, posture_weight)
+    s = dict(s, dt_half=s2)
+    return max(cost, cost2), s
+
+
 def _worker(args):
-    params, changes, duration, target = args
+    params, changes, duration, target, dt_halving, posture_weight = args
     try:
-        return evaluate(params.with_values(changes, origin="tuning candidate"), duration, target)
+        return evaluate_robust(params.with_values(changes, origin="tuning candidate"), duration, target, dt_halving,
+                               posture_weight)
     except Exception as exc:  # a candidate that breaks the simulation is simply a bad candidate
         return 1e6, {"error": repr(exc)}
 
 
 def tune(params: Params, duration: float, generations: int, popsize: int, sigma0: float, seed: int,
-         target_speed: float, out: Path, workers: int = 2, log=print) -> dict:
+         target_speed: float, out: Path, workers: int = 2, dt_halving: bool = False, posture_weight: float = 0.0,
+         log=print) -> dict:
     import cma
 
     names = list(params.free)
@@ -85,7 +133,7 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
         for gen in range(generations):
             zs = es.ask()
             cands = [dict(zip(names, to_x(z).tolist())) for z in zs]
-            results = pool.map(_worker, [(params, c, duration, target_speed) for c in cands])
+            results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, posture_weight) for c in cands])
             costs = [r[0] for r in results]
             es.tell(zs, costs)
             i = int(np.argmin(costs))

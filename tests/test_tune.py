@@ -1,0 +1,65 @@
+"""The tuner: its posture term on postures with known answers, and one real CMA-ES generation
+through `scbw tune` whose candidates stay inside the [free] bounds."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, run_cli
+
+from scbw_body.body_model import LEG_JOINTS_IN_Q
+from scbw_bringup.tune import KNEE_STANCE_MAX, LIMIT_MARGIN, posture_terms
+
+
+def posture(n, knee_r, knee_l, ankle_r, trunk, stance_r, stance_l):
+    q = np.zeros((n, 9))
+    q[:, 2] = trunk
+    theta = np.zeros((n, 2, 3))
+    theta[:, 0, 1], theta[:, 1, 1], theta[:, 0, 0] = knee_r, knee_l, ankle_r
+    q[:, LEG_JOINTS_IN_Q] = theta.reshape(n, 6)
+    grf_y = np.zeros((n, 4))
+    grf_y[:, 0] = np.where(stance_r, 400.0, 0.0)
+    grf_y[:, 2] = np.where(stance_l, 400.0, 0.0)
+    return q, grf_y
+
+
+def test_posture_terms_known_answers(normal_walking):
+    n = 1000
+    half = np.arange(n) < n // 2
+    # right leg in stance for the first half with its knee 0.2 rad beyond the allowance, the
+    # left leg in stance for the second half with a straight knee; swing flexion is free
+    knee_r = np.where(half, -(KNEE_STANCE_MAX + 0.2), -1.2)
+    knee_l = np.where(half, -1.2, 0.0)
+    lim = normal_walking.ankle_limit
+    ankle_r = np.where(np.arange(n) < n // 4, lim.theta_max - LIMIT_MARGIN / 2, 0.0)   # a quarter at the limit
+    trunk = np.full(n, 0.25)
+    q, grf_y = posture(n, knee_r, knee_l, ankle_r, trunk, half, ~half)
+    t = posture_terms(normal_walking, q, grf_y)
+    assert t["knee_excess_rad"] == pytest.approx(0.1)          # 0.2 over half the stance samples
+    assert t["trunk_excess_rad"] == pytest.approx(0.10)         # 0.25 - 0.15
+    assert t["ankle_at_limit"] == pytest.approx(0.125)          # a quarter of one leg's samples
+    upright = posture_terms(normal_walking, *posture(n, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
+                                                     half, ~half))
+    assert upright == {"knee_excess_rad": 0.0, "trunk_excess_rad": 0.0, "ankle_at_limit": 0.0}
+
+
+def test_one_generation_stays_in_bounds(tmp_path):
+    scenario = tmp_path / "tune_small.toml"
+    scenario.write_text(
+        'name = "tune_small"\nduration_s = 0.3\n[muscles]\nTheta_eq = [0.0, -0.2, 0.0]\n'
+        '[free]\n"muscles.Theta_eq[1]" = [-0.4, 0.0]\n"cerebrocerebellum.output_scale" = [1.0, 100.0]\n')
+    out = tmp_path / "best.json"
+    r = run_cli("tune", str(scenario), "--duration", "0.3", "--generations", "1", "--popsize", "4",
+                "--workers", "1", "--dt-halving", "--posture-weight", "10", "--out", str(out), cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    best = json.loads(out.read_text())
+    assert -0.4 <= best["values"]["muscles.Theta_eq[1]"] <= 0.0
+    assert 1.0 <= best["values"]["cerebrocerebellum.output_scale"] <= 100.0
+    assert best["summary"]["sim_duration_s"] == pytest.approx(0.3)
+    assert best["summary"]["dt_half"]["sim_duration_s"] == pytest.approx(0.3)
+    assert set(best["summary"]["posture"]) == {"knee_excess_rad", "trunk_excess_rad", "ankle_at_limit"}
+    assert len(best["history"]) == 1
+    bad = run_cli("tune", str(scenario), "--posture-weight", "-1", cwd=ROOT)
+    assert bad.returncode == 2 and "--posture-weight" in bad.stderr and "Traceback" not in bad.stderr

@@ -10,7 +10,7 @@ import pytest
 from conftest import ROOT, run_cli
 
 from scbw_body.body_model import LEG_JOINTS_IN_Q
-from scbw_bringup.tune import KNEE_STANCE_MAX, LIMIT_MARGIN, posture_terms
+from scbw_bringup.tune import KNEE_STANCE_MAX, LIMIT_MARGIN, hip_correlation, posture_terms
 
 
 def posture(n, knee_r, knee_l, ankle_r, trunk, stance_r, stance_l):
@@ -43,6 +43,18 @@ def test_posture_terms_known_answers(normal_walking):
     upright = posture_terms(normal_walking, *posture(n, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
                                                      half, ~half))
     assert upright == {"knee_excess_rad": 0.0, "trunk_excess_rad": 0.0, "ankle_at_limit": 0.0}
+
+
+def test_hip_correlation_tells_walking_from_hopping():
+    t = np.linspace(0.0, 4.0, 2000)
+    q = np.zeros((t.size, 9))
+    hips = LEG_JOINTS_IN_Q.reshape(2, 3)[:, 2]
+    q[:, hips[0]] = 0.4 * np.sin(2 * np.pi * 1.3 * t)
+    q[:, hips[1]] = -0.4 * np.sin(2 * np.pi * 1.3 * t)        # antiphase: walking
+    assert hip_correlation(q) == pytest.approx(-1.0)
+    q[:, hips[1]] = 0.3 * np.sin(2 * np.pi * 1.3 * t) + 0.1     # together: hopping
+    assert hip_correlation(q) == pytest.approx(1.0)
+    assert hip_correlation(np.zeros((10, 9))) == 0.0            # no motion, nothing to tell
 
 
 def test_one_generation_stays_in_bounds(tmp_path):

@@ -43,13 +43,27 @@ def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
             "ankle_at_limit": float(at_limit.mean()) if lim.enabled else 0.0}
 
 
+def hip_correlation(q: np.ndarray) -> float:
+    """Correlation of the right and left hip angles over a run: -1 for legs swinging in
+    antiphase (walking), +1 for legs moving together (hopping); 0 for a run too short to tell."""
+    from scbw_body.body_model import LEG_JOINTS_IN_Q
+
+    theta = q[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+    r, l = theta[:, 0, 2], theta[:, 1, 2]
+    if r.size < 2 or r.std() == 0.0 or l.std() == 0.0:
+        return 0.0
+    return float(np.corrcoef(r, l)[0, 1])
+
+
 def evaluate(params: Params, duration: float, target_speed: float,
              posture_weight: float = 0.0) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
          + 100 x the fraction of time with both feet off the ground + 5 x each foot-strike
-           that follows one of the same foot (a walk, not hopping)
+           that follows one of the same foot (a walk, not hopping) + 10 x (1 + the correlation of the
+           two hip angles: legs in antiphase) + 5 x each heel strike
+           fewer than the pattern generator's two per cycle, less two, over the time walked
          + for a run that does not fall: 10 x |mean speed - target| (m/s) + the limit-cycle RMS
            (deg, capped at 30) + 10 x the stride period's relative mismatch with 1/f_PG
            (the gait should be entrained by the pattern generator) + 10 if strikes do not alternate
@@ -62,8 +76,9 @@ def evaluate(params: Params, duration: float, target_speed: float,
     try:
         sim.run(duration)
         s = summary_of(sim)
+        a = sim.rec.arrays()
+        s["hip_correlation"] = hip_correlation(a["q"])
         if posture_weight:
-            a = sim.rec.arrays()
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
     finally:
         sim.close()
@@ -73,6 +88,9 @@ def evaluate(params: Params, duration: float, target_speed: float,
     walked = min(max(s["distance_m"], 0.0), 2.0 * target_speed * t_end)   # a diverging run earns nothing
     cost = 10.0 * max(target_speed * duration - walked, 0.0) + 10.0 * (duration - t_end)
     cost += 100.0 * s["flight_fraction"] + 5.0 * s["alternation_errors"]    # walking, not hopping
+    cost += 10.0 * (1.0 + s["hip_correlation"])                               # legs in antiphase, not hopping
+    expected = 2.0 * params.pattern_generator.f_PG * t_end - 2.0           # heel strikes of both feet
+    cost += 5.0 * max(expected - (s["strides"] + s["left_strikes"]), 0.0)  # steps, not shuffling
     if posture_weight:
         cost += posture_weight * sum(s["posture"].values())
     if not s["fell"]:

@@ -211,7 +211,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "b_p": num("s", 0.0),
         "theta_tr_ref": num("rad", -1.6, 1.6),
         "W_ves": vec(9, "", -10.0, 10.0),
-        "legs": choice("both", "stance"),
+        "legs": choice("both", "stance", "leading"),
         "output_scale": num("", 0.0, 1e4),
     },
     "motoneuron": {

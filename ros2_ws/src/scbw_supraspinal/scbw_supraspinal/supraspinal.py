@@ -25,12 +25,28 @@ class Supraspinal:
         # trunk pitch and its rate delayed by T_ves (choice C8), R_t of both legs by T_Rt (choice C9)
         self.trunk_contact = DelayLine([d.T_ves, d.T_ves, d.T_Rt, d.T_Rt], self.dt,
                                        [theta_tr0, theta_tr_dot0, *np.ravel(R_t0)])
-        self.ves_stance_only = params.vestibulospinal.legs == "stance"
+        self.ves_legs = params.vestibulospinal.legs                             # choice C14
+        self.touchdown = np.zeros(2)            # step at which each leg's (delayed) R_t last rose
+        self.R_prev = np.ravel(np.asarray(R_t0, dtype=float)).copy()
 
     def push_body(self, step0: int, theta, theta_dot, theta_tr, theta_tr_dot, R_t) -> None:
         n = theta.shape[0]
         self.theta_spr.push(step0, np.concatenate([theta.reshape(n, 6), theta_dot.reshape(n, 6)], axis=1))
         self.trunk_contact.push(step0, np.column_stack([theta_tr, theta_tr_dot, R_t]))
+
+    def leading_leg_gate(self, step0: int, R_t: np.ndarray) -> np.ndarray:
+        """Choice C14, "leading": 1 for the leg in stance, and in double support for the leg
+        whose (delayed) contact began last; 0 otherwise. R_t (n, 2) -> gate (n, 2)."""
+        gate = np.zeros_like(R_t)
+        for k in range(R_t.shape[0]):
+            rose = (R_t[k] > 0.0) & (self.R_prev <= 0.0)
+            self.touchdown[rose] = step0 + k
+            self.R_prev = R_t[k]
+            if R_t[k, 0] > 0.0 and R_t[k, 1] > 0.0:
+                gate[k, int(self.touchdown[1] > self.touchdown[0])] = 1.0
+            else:
+                gate[k] = R_t[k]
+        return gate
 
     def descending(self, step0: int, n: int):
         """u_d + u_ves (n, 2, 9) at steps step0.. (before T_sp), and its parts for recording."""
@@ -42,6 +58,11 @@ class Supraspinal:
         R_t = tc[:, 2:]
         u_d = self.cb.descending(u_cb, R_t)                                   # Eq. 23
         u_ves = self.ves.command(tc[:, 0], tc[:, 1])[:, None, :]              # Eq. 24
-        if self.ves_stance_only:
-            u_ves = u_ves * R_t[:, :, None]
+        if self.ves_legs == "stance":
+            gate = R_t
+        elif self.ves_legs == "leading":
+            gate = self.leading_leg_gate(step0, R_t)
+        else:
+            gate = np.ones_like(R_t)
+        u_ves = u_ves * gate[:, :, None]                                      # (n, 2, 9)
         return u_d + u_ves, {"x_com_hat": y[:, :2], "u_cb": u_cb, "u_d": u_d, "u_ves": u_ves}

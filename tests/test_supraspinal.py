@@ -1,0 +1,49 @@
+"""The vestibulospinal reflex (Eq. 24) and which legs it reaches (choice C14)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scbw_supraspinal.supraspinal import Supraspinal
+from scbw_supraspinal.vestibulospinal import VestibulospinalReflex
+
+
+def test_eq24_pd_on_trunk_pitch(params):
+    v = params.vestibulospinal
+    ves = VestibulospinalReflex(params)
+    u = ves.command(np.array([0.1, 0.0]), np.array([0.0, 0.5]))
+    # trunk 0.1 rad forward: hip extensors (negative W_ves entries) get k_p 0.1 |W_ves|
+    np.testing.assert_allclose(u[0], v.output_scale * v.W_ves * (-v.k_p * 0.1))
+    np.testing.assert_allclose(u[1], v.output_scale * v.W_ves * (-v.b_p * 0.5))
+
+
+def supraspinal(params, legs):
+    p = params.with_values({"vestibulospinal.legs": legs}, origin="test")
+    return Supraspinal(p, np.zeros((2, 3)), np.zeros((2, 3)), 0.0, 0.0, np.array([1.0, 0.0]))
+
+
+def test_leading_leg_gate_picks_the_last_leg_down(params):
+    s = supraspinal(params, "leading")
+    # right in stance; left touches down at k = 3 (double support); right lifts at k = 6
+    R = np.array([[1, 0], [1, 0], [1, 0], [1, 1], [1, 1], [1, 1], [0, 1], [0, 1], [1, 1], [1, 1], [1, 0], [0, 0]],
+                 dtype=float)
+    gate = s.leading_leg_gate(0, R)
+    expected = np.array([[1, 0], [1, 0], [1, 0], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1], [1, 0], [1, 0], [1, 0],
+                         [0, 0]], dtype=float)
+    np.testing.assert_array_equal(gate, expected)
+    # the state carries over window boundaries: double support continuing in the next window
+    np.testing.assert_array_equal(s.leading_leg_gate(12, np.array([[0, 1], [1, 1]], dtype=float)),
+                                  [[0, 1], [1, 0]])
+
+
+@pytest.mark.parametrize("legs, expected", [("both", [1.0, 1.0]), ("stance", [1.0, 0.0]), ("leading", [1.0, 0.0])])
+def test_ves_reaches_the_chosen_legs(params, legs, expected):
+    s = supraspinal(params, legs)
+    n = 30                                   # a window; the delays (T_ves, T_Rt) are whole windows
+    for w in range(4):                       # trunk leaning back, right foot down, left foot up
+        s.push_body(w * n, np.zeros((n, 2, 3)), np.zeros((n, 2, 3)), np.full(n, -0.1), np.zeros(n),
+                    np.tile([1.0, 0.0], (n, 1)))
+        u, parts = s.descending((w + 1) * n, n)
+    reached = np.abs(parts["u_ves"][-1]).sum(axis=1) > 0
+    assert parts["u_ves"][-1, 0, 0] > 0     # leaning back: the hip flexor IP is excited
+    np.testing.assert_array_equal(reached, np.array(expected) > 0)

@@ -126,8 +126,9 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
 
     path = tmp_path / "pulse.mcap"
     # the pulse is sent from another process while the graph runs; its onset lies far enough
-    # ahead in simulated time for the command to arrive before it, whatever this machine's speed
-    onset, duration, weights, seconds = 40.0, 0.2, [0.5, 0, 0, 0.4, 0, 0, 0, 0, 0], 42.0
+    # ahead in simulated time (about 20 s of wall time at the graph's 4x real time) for both pulse
+    # commands to start, find the graph and arrive before it, also on a loaded machine
+    onset, duration, weights, seconds = 80.0, 0.2, [0.5, 0, 0, 0.4, 0, 0, 0, 0, 0], 82.0
     run = scbw("run", ZERO_G, "--duration", seconds, "--out", path, "--quiet")
     assert wait_for_sim_time(0.5, run) >= 0.5
     bad = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--leg", "right", "--weights",

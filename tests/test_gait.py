@@ -153,3 +153,16 @@ def test_runs_are_deterministic(normal_walking):
         out.append(sim.rec.arrays()["q"])
         sim.close()
     assert np.array_equal(out[0], out[1])
+
+
+def test_the_supraspinal_loops_carry_the_walk(walk, normal_walking):
+    """The paper's claim that the supraspinal system keeps the walk balanced (Section 2.2.3),
+    on the fitted gait: without the cerebro-cerebellar channel (u_d = 0), or without the
+    vestibulospinal reflex (u_ves = 0), the body falls in less than half the time."""
+    t_fit = walk["summary"]["fall_time_s"] or SECONDS
+    for key in ("cerebrocerebellum.output_scale", "vestibulospinal.output_scale"):
+        sim = Simulation(normal_walking.with_values({key: 0.0}), keep_muscles=False)
+        sim.run(SECONDS)
+        s = summary_of(sim)
+        sim.close()
+        assert s["fell"] and s["fall_time_s"] < 0.5 * t_fit, (key, s["fall_time_s"], t_fit)

@@ -103,11 +103,13 @@ def wait_for_sim_time(seconds, proc, limit=60.0):
     """Block until the running graph's /clock passes `seconds` (a helper ROS node listens)."""
     import rclpy
     from rosgraph_msgs.msg import Clock
+    from scbw_core.node_common import QOS_LATEST
 
     rclpy.init()
     node = rclpy.create_node("test_clock_watch")
     t = {"now": -1.0}
-    node.create_subscription(Clock, "/clock", lambda m: t.__setitem__("now", m.clock.sec + 1e-9 * m.clock.nanosec), 10)
+    node.create_subscription(Clock, "/clock", lambda m: t.__setitem__("now", m.clock.sec + 1e-9 * m.clock.nanosec),
+                             QOS_LATEST)
     t0 = time.monotonic()
     try:
         while t["now"] < seconds and time.monotonic() - t0 < limit and proc.poll() is None:

@@ -76,7 +76,7 @@ def send(args, params) -> int:
     import rclpy
     from rosgraph_msgs.msg import Clock
     from scbw_msgs.msg import RunStatus, VoluntaryPulse
-    from scbw_core.node_common import QOS_STATUS, QOS_STREAM
+    from scbw_core.node_common import QOS_LATEST, QOS_STATUS, QOS_STREAM
     from scbw_spinal.pulse_message import MUSCLE_FIELDS
 
     rclpy.init()
@@ -84,7 +84,7 @@ def send(args, params) -> int:
     latest = {}
     answers = []
     node.create_subscription(Clock, "/clock", lambda m: latest.__setitem__("t", m.clock.sec + 1e-9 * m.clock.nanosec),
-                             QOS_STREAM)
+                             QOS_LATEST)
     pub = node.create_publisher(VoluntaryPulse, "/scbw/voluntary_pulse", QOS_STREAM)
     pulse_id = args.id or f"pulse-{int(time.time() * 1000) % 100000}"
     node.create_subscription(RunStatus, "/scbw/status",

@@ -24,6 +24,10 @@ QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityP
 # statuses: the last ones reach a tool that starts listening late (e.g. `scbw pulse`)
 QOS_STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# a tool that only needs the latest simulated time (`scbw pulse`): best effort, so that a tool
+# that is slow, or exits without saying goodbye, never holds back the body's reliable writer
+QOS_LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                        durability=DurabilityPolicy.VOLATILE)
 # the initial state reaches nodes that start later
 QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)

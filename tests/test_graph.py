@@ -2,6 +2,7 @@
 live voluntary pulses, replay, and faults. Each test runs the real node processes."""
 from __future__ import annotations
 
+import gc
 import json
 import os
 import random
@@ -195,12 +196,14 @@ def test_replay_sends_the_recorded_bytes_in_order_on_time(tmp_path):
         node.create_subscription(msg_class(typ), t, lambda d, t=t: got.append((time.monotonic(), t, d)), QOS_STREAM,
                                  raw=True)
     replay = scbw("replay", path, "--rate", "1", "--wait-for-subscribers", "--topics", *topics)
+    gc.disable()          # this listener times arrivals: no collector pauses in the test process
     try:
         while replay.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.01)
         for _ in range(50):
             rclpy.spin_once(node, timeout_sec=0.01)
     finally:
+        gc.enable()
         node.destroy_node()
         rclpy.shutdown()
     assert replay.returncode == 0, replay.stderr.read()

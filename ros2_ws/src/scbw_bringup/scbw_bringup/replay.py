@@ -2,6 +2,7 @@
 timing (R times faster), each message's bytes exactly as recorded, with progress shown."""
 from __future__ import annotations
 
+import gc
 import sys
 import time
 
@@ -48,6 +49,7 @@ def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for
                     break
             elif waited > discovery_s:
                 break
+        gc.freeze()      # the loaded recording stays out of the collector's passes: no pauses while timed
         t0_log = messages[0][1]
         t0 = time.monotonic()
         last_report = t0

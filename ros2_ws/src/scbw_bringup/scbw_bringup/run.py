@@ -24,9 +24,10 @@ def run_summary(scenario: str, dt: float, q, grf_y, fell: bool, fall_time, diver
     return s
 
 
-def summary_of(sim: Simulation) -> dict:
-    """The run summary of a finished headless Simulation."""
-    a = sim.rec.arrays()
+def summary_of(sim: Simulation, arrays: dict | None = None) -> dict:
+    """The run summary of a finished headless Simulation; `arrays`: its sim.rec.arrays(), if
+    the caller has them already (they are concatenated afresh otherwise)."""
+    a = sim.rec.arrays() if arrays is None else arrays
     return run_summary(sim.params.scenario_name, sim.dt, a["q"], a["grf_y"], sim.fell, sim.fall_time, sim.diverged,
                        getattr(sim, "wall_time", None))
 

@@ -21,6 +21,7 @@ from scbw_core.params import Params
 KNEE_STANCE_MAX = 0.35       # rad: normative stance knee flexion peaks near 20 deg (data/normative)
 TRUNK_PITCH_MAX = 0.15       # rad: an upright trunk leans less than ~9 deg
 LIMIT_MARGIN = 0.035         # rad: within 2 deg of the ankle range limit (A1) counts as resting on it
+DIVERGED_COST = 1e4          # a run that blew up numerically
 
 
 def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
@@ -75,15 +76,15 @@ def evaluate(params: Params, duration: float, target_speed: float,
     sim = Simulation(params, keep_muscles=False)
     try:
         sim.run(duration)
-        s = summary_of(sim)
         a = sim.rec.arrays()
+        s = summary_of(sim, a)
         s["hip_correlation"] = hip_correlation(a["q"])
         if posture_weight:
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
     finally:
         sim.close()
     if s["diverged"]:
-        return 1e4, s
+        return DIVERGED_COST, s
     t_end = s["fall_time_s"] if s["fell"] else duration
     walked = min(max(s["distance_m"], 0.0), 2.0 * target_speed * t_end)   # a diverging run earns nothing
     cost = 10.0 * max(target_speed * duration - walked, 0.0) + 10.0 * (duration - t_end)
@@ -110,7 +111,7 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     counts (a gait that only exists at one step size is a numerical accident, not a gait:
     acceptance test 4 of the walking issue)."""
     cost, s = evaluate(params, duration, target_speed, posture_weight)
-    if not dt_halving or cost >= 1e4:
+    if not dt_halving or cost >= DIVERGED_COST:
         return cost, s
     half = params.with_values({"simulation.dt": params.simulation.dt / 2.0}, origin="tuning candidate at dt/2")
     cost2, s2 = evaluate(half, duration, target_speed, posture_weight)

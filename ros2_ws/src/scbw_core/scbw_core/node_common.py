@@ -28,6 +28,14 @@ QOS_STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=
 # that is slow, or exits without saying goodbye, never holds back the body's reliable writer
 QOS_LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                         durability=DurabilityPolicy.VOLATILE)
+# /clock: reliable, but keeping only the last CLOCK_DEPTH messages per reader, so that a reader
+# that dies without leaving (or stops reading) can never block the body's loop, as a keep-all
+# writer would until the dead reader's lease ran out. The recorder (reliable, keep all) still
+# gets every message: it reads the body's keep-all body_state in the same loop, so it can never
+# fall CLOCK_DEPTH messages (4 windows each: 60 s of simulated time) behind.
+CLOCK_DEPTH = 1000
+QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=CLOCK_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
 # the initial state reaches nodes that start later
 QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -12,7 +12,7 @@ import pytest
 from scbw_bringup import gait
 from scbw_bringup.headless import Simulation
 from scbw_bringup.run import summary_of
-from scbw_body.body_model import LEG_JOINTS_IN_Q
+from scbw_body.kinematics import leg_angles
 
 SECONDS = 15.0
 NOT_YET = pytest.mark.xfail(strict=True, reason="the fitted gait falls after a few seconds; acceptance not met yet")
@@ -27,7 +27,7 @@ def walk(normal_walking):
     weight = sim.body.anth.total_mass * normal_walking.simulation.gravity
     sim.close()
     dt = normal_walking.simulation.dt
-    theta = a["q"][:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+    theta = leg_angles(a["q"])
     fy, fx = a["grf_y"], a["grf_x"]
     R_t = np.stack([(fy[:, 0] + fy[:, 1]) > 0, (fy[:, 2] + fy[:, 3]) > 0], axis=1).astype(float)
     strikes = gait.foot_strikes((fy[:, 0] > 0).astype(float), dt)

@@ -54,3 +54,29 @@ def test_W_PG_distributes_pulses_to_muscles(params):
     u_sp = pg.spinal_activation(u)
     assert u_sp[0, 0].tolist() == pytest.approx([0, 0, 0, 0, 0, 0.4, 0, 0, 0.3])   # SO, GC
     assert np.all(u_sp[0, 1] == 0)
+
+
+def test_forward_end_phase_is_where_the_sampled_FOW_pulse_ends(params):
+    """FOW (u_PG,5) ends, and weight acceptance begins, at u_PG,2's onset: 0.10 of the cycle for
+    Table 2; the analytic value agrees with the end of the longest u_PG,5 run of the sampled Eq. 13."""
+    pg = PatternGenerator(params)
+    assert pg.forward_end_phase() == pytest.approx(0.10, abs=1e-12)
+    f = params.pattern_generator.f_PG
+    t = np.arange(0, 1.0 / f, 1e-5)
+    phase_left = pg.phase(t)[:, 1]
+    on5 = pg.pulses(t)[:, 1, 4] > 0
+    start = np.flatnonzero(~on5)[0]
+    order = np.roll(np.arange(on5.size), -start)       # walk the cycle from a sample with u5 off
+    runs, n = [], 0
+    for k in order:
+        if on5[k]:
+            n += 1
+        elif n:
+            runs.append((n, phase_left[k]))
+            n = 0
+    if n:                                              # a run that ends where the walk began
+        runs.append((n, phase_left[start]))
+    assert len(runs) == 2                              # FOW and the 3.8-ms blip between u1 and u4 (C11)
+    assert max(runs)[1] == pytest.approx(pg.forward_end_phase(), abs=2e-5)
+    moved = params.with_values({"pattern_generator.phi[1]": 1.25}, origin="test")   # u2 later by 0.05
+    assert PatternGenerator(moved).forward_end_phase() == pytest.approx(0.15, abs=1e-12)

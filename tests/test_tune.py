@@ -10,7 +10,9 @@ import pytest
 from conftest import ROOT, run_cli
 
 from scbw_body.body_model import LEG_JOINTS_IN_Q
-from scbw_bringup.tune import KNEE_STANCE_MAX, LIMIT_MARGIN, hip_correlation, posture_terms
+from scbw_bringup.report import cycle_events
+from scbw_bringup.tune import KNEE_STANCE_MAX, LIMIT_MARGIN, hip_correlation, posture_terms, timing_terms
+from scbw_spinal.pattern_generator import PatternGenerator
 
 
 def posture(n, knee_r, knee_l, ankle_r, trunk, stance_r, stance_l):
@@ -43,6 +45,35 @@ def test_posture_terms_known_answers(normal_walking):
     upright = posture_terms(normal_walking, *posture(n, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
                                                      half, ~half))
     assert upright == {"knee_excess_rad": 0.0, "trunk_excess_rad": 0.0, "ankle_at_limit": 0.0}
+
+
+def test_timing_terms_known_answers(normal_walking):
+    """Right heel strikes 0.05 of a cycle after the end of FOW, left ones 0.10 before it; the right
+    foot on the ground for 0.7 of each cycle, the left for 0.5: strike error 0.075, stance error
+    |0.6 - the normative foot-off at free speed|. The first cycle is not counted."""
+    p = normal_walking
+    dt, f = p.simulation.dt, p.pattern_generator.f_PG
+    pg = PatternGenerator(p)
+    n = int(round(6.0 / (f * dt)))                               # six cycles
+    phase = pg.phase(np.arange(n) * dt)
+    end = pg.forward_end_phase()
+    grf_y = np.zeros((n, 4))
+    for leg, (offset, stance) in enumerate(((0.05, 0.7), (-0.10, 0.5))):
+        since = (phase[:, leg] - (end + offset)) % 1.0           # cycles since this leg's strike
+        grf_y[:, 2 * leg] = np.where(since < stance, 500.0, 0.0)  # the heel carries the stance
+    grf_y[:10] = 0.0                                             # start in the air: the first strikes are
+    t = timing_terms(p, grf_y, 1.2)                              # in cycle 1 (right) and 0 (left)
+    assert t["strike_phase_error"] == pytest.approx(0.075, abs=1e-3)
+    free = cycle_events("Free")["Ipsilateral Foot Off [% cycle]"]
+    assert t["stance_fraction_error"] == pytest.approx(abs(0.6 - free), abs=5e-3)
+    # strikes exactly at the end of FOW with the normative stance: no error
+    since = (phase - end) % 1.0
+    grf_y[:, 0::2] = np.where(since < free, 500.0, 0.0)
+    t = timing_terms(p, grf_y, 1.2)
+    assert t["strike_phase_error"] == pytest.approx(0.0, abs=1e-3)
+    assert t["stance_fraction_error"] == pytest.approx(0.0, abs=5e-3)
+    # no heel strike at all: the worst strike error
+    assert timing_terms(p, np.zeros((n, 4)), 1.2)["strike_phase_error"] == 0.5
 
 
 def test_hip_correlation_tells_walking_from_hopping():

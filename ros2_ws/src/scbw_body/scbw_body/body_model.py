@@ -15,15 +15,13 @@ from scbw_core.jit import njit
 from .activation import ExcitationContraction, ec_step
 from .anthropometry import Anthropometry, from_params
 from .ground import Ground, contact_signal, ground_reaction
-from .kinematics import ANKLE, HIP, KNEE, LEG_BASE, N_Q, PITCH, PlanarKinematics, add_point_forces, \
-    contact_points, q_from_leg_angles
+from .kinematics import LEG_JOINTS_IN_Q, N_Q, PITCH, PlanarKinematics, add_point_forces, contact_points, \
+    leg_angles, q_from_leg_angles
 from .knee_lock import knee_lock_torque
 from .muscles import MuscleModel, activation_terms, muscle_step
 from .planar_body import PlanarBody
 
 
-# q indices of [[ankle, knee, hip] right, [ankle, knee, hip] left]
-LEG_JOINTS_IN_Q = np.array([b + j for b in LEG_BASE for j in (ANKLE, KNEE, HIP)])
 
 
 @dataclass
@@ -47,11 +45,11 @@ class BodySamples:
     @property
     def theta(self) -> np.ndarray:
         """(n, 2, 3) joint angles [ankle, knee, hip] of [right, left], rad."""
-        return self.q[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+        return leg_angles(self.q)
 
     @property
     def theta_dot(self) -> np.ndarray:
-        return self.qd[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+        return leg_angles(self.qd)
 
     @property
     def theta_tr(self) -> np.ndarray:

@@ -32,9 +32,16 @@ JOINTS = ("ankle", "knee", "hip")   # the paper's order of per-leg joint vectors
 POINTS = ("heel", "toe")
 
 
+# q indices of [[ankle, knee, hip] right, [ankle, knee, hip] left]
+LEG_JOINTS_IN_Q = np.array([b + j for b in LEG_BASE for j in (ANKLE, KNEE, HIP)])
+
+
 def leg_angles(q) -> np.ndarray:
-    """Joint angles [[a, k, h] right, [a, k, h] left] (rad) from q."""
-    return np.array([[q[b + ANKLE], q[b + KNEE], q[b + HIP]] for b in LEG_BASE])
+    """The Eq. 18 joint angles, legs [right, left] x joints [ankle, knee, hip] (rad), of
+    generalised coordinates q (9,) -> (2, 3) or (n, 9) -> (n, 2, 3); of their rates when
+    given qdot (rad/s)."""
+    q = np.asarray(q)
+    return q[..., LEG_JOINTS_IN_Q].reshape(q.shape[:-1] + (2, 3))
 
 
 def q_from_leg_angles(x_hip: float, z_hip: float, phi_tr: float, theta) -> list[float]:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from scbw_body.kinematics import leg_angles
 from scbw_core.params import PROJECT_ROOT, ParamError, load_params
 
 from . import gait
@@ -68,11 +69,11 @@ class Run:
 
     def clinical(self) -> np.ndarray:
         """(n, 2, 3) [hip, knee, ankle] of [right, left] in clinical degrees."""
-        out = np.empty((len(self.q), 2, 3))
-        for leg, b in enumerate((3, 6)):
-            out[:, leg, 0] = self.q[:, b] - self.q[:, 2]       # thigh flexion from vertical
-            out[:, leg, 1] = -self.q[:, b + 1]                   # knee flexion
-            out[:, leg, 2] = self.q[:, b + 2]                    # dorsiflexion
+        theta = leg_angles(self.q)                             # Eq. 18 angles [ankle, knee, hip]
+        out = np.empty_like(theta)
+        out[..., 0] = theta[..., 2] - self.q[:, 2, None]         # thigh flexion from vertical
+        out[..., 1] = -theta[..., 1]                             # knee flexion
+        out[..., 2] = theta[..., 0]                              # dorsiflexion
         return np.degrees(out)
 
 
@@ -165,6 +166,12 @@ def cycle_events(speed: str) -> dict:
     return {r["parameter"]: float(r[f"{speed}_mean"]) for r in _rows("cycle_events.csv")}
 
 
+def leg_length(params) -> float:
+    """Hip to sole (m) of the straight leg: thigh + shank + the foot's height (Appendix A)."""
+    a = params.anthropometry
+    return a.h_t * (a.length_fraction[1] + a.length_fraction[2] + a.foot_height_fraction)
+
+
 def speed_class(speed: float, leg_length: float, g: float = 9.81) -> str:
     v = speed / math.sqrt(g * leg_length)
     name = SPEED_CLASSES[0][0]
@@ -253,10 +260,7 @@ def metrics(run: Run, last: int = 5, speed_override: str | None = None) -> dict:
     m["events"] = {leg: {"heel_strike_s": [float(run.t[k]) for k in ev.strikes[i]],
                          "toe_off_s": [float(run.t[k]) for k in ev.offs[i]]}
                    for i, leg in enumerate(("right", "left"))}
-    leg_length = run.params.anthropometry.h_t * (run.params.anthropometry.length_fraction[1]
-                                                 + run.params.anthropometry.length_fraction[2]
-                                                 + run.params.anthropometry.foot_height_fraction)
-    speed = speed_override or (speed_class(m["speed_mps"], leg_length) if m["speed_mps"] else "Free")
+    speed = speed_override or (speed_class(m["speed_mps"], leg_length(run.params)) if m["speed_mps"] else "Free")
     m["normative_speed_class"] = speed
     clin = run.clinical()
     joints = {}
@@ -291,7 +295,7 @@ def metrics(run: Run, last: int = 5, speed_override: str | None = None) -> dict:
                                                   float(ref[len(ref) // 4:len(ref) // 2 + 5].max())]
     else:
         m["grf_bw"] = None
-    theta = run.q[:, [5, 4, 3, 8, 7, 6]]
+    theta = leg_angles(run.q)
     m["limit_cycle_rms_deg"] = gait.limit_cycle_rms_deg(theta, ev.strikes[0])
     m["convergence_time_s"] = convergence_time(run, ev)
     ce = cycle_events(speed)

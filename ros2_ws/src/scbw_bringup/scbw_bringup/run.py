@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from scbw_body.body_model import LEG_JOINTS_IN_Q, end_message
+from scbw_body.body_model import end_message
+from scbw_body.kinematics import leg_angles
 from scbw_body.ground import contact_signal
 
 from . import gait
@@ -13,7 +14,7 @@ from .headless import Simulation
 def run_summary(scenario: str, dt: float, q, grf_y, fell: bool, fall_time, diverged: bool, wall) -> dict:
     """The run summary (README: summary keys) from a run's samples, however they were obtained
     (a headless run's arrays or a recording)."""
-    theta = q[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+    theta = leg_angles(q)
     R_t = contact_signal(grf_y[:, 0::2], grf_y[:, 1::2])
     heel = (grf_y[:, 0::2] > 0.0).astype(float)
     s = {"scenario": scenario}

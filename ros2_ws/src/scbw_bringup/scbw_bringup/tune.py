@@ -29,10 +29,10 @@ def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
     knee_excess = mean over stance samples of the knee flexion beyond KNEE_STANCE_MAX (rad),
     trunk_excess = mean |trunk pitch| beyond TRUNK_PITCH_MAX (rad),
     ankle_at_limit = fraction of leg samples with the ankle within LIMIT_MARGIN of a limit of A1."""
-    from scbw_body.body_model import LEG_JOINTS_IN_Q
+    from scbw_body.kinematics import leg_angles
     from scbw_body.ground import contact_signal
 
-    theta = q[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+    theta = leg_angles(q)
     stance = contact_signal(grf_y[:, 0::2], grf_y[:, 1::2]) > 0.0
     flex = np.clip(-theta[..., 1] - KNEE_STANCE_MAX, 0.0, None)
     knee_excess = float(flex[stance].mean()) if stance.any() else 0.0
@@ -44,12 +44,43 @@ def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
             "ankle_at_limit": float(at_limit.mean()) if lim.enabled else 0.0}
 
 
+def timing_terms(params: Params, grf_y: np.ndarray, target_speed: float) -> dict:
+    """How the gait's events sit in the pattern generator's cycle, for the tuner's optional
+    timing term (Section 2.2.1: the five epochs are "almost, but not precisely synchronous with
+    each phase in a gait"; heel strike ends FOW and starts LOA, weight acceptance).
+    strike_phase_error = mean distance (cycles, 0..0.5) of each heel strike's phase from the end
+    of FOW (PatternGenerator.forward_end_phase), stance_fraction_error = |stance fraction of the
+    feet - the normative foot-off (data/normative, cycle_events.csv, at target_speed's class)|.
+    The first pattern-generator cycle (the start's transient) is left out; a run with no heel
+    strike after it has the worst strike error, 0.5."""
+    from scbw_spinal.pattern_generator import PatternGenerator
+    from scbw_body.ground import contact_signal
+    from . import gait
+    from .report import cycle_events, leg_length, speed_class
+
+    dt = params.simulation.dt
+    pg = PatternGenerator(params)
+    first = int(round(1.0 / (pg.f_PG * dt)))
+    phase = pg.phase(np.arange(grf_y.shape[0]) * dt)
+    target_phase = pg.forward_end_phase()
+    errors = []
+    for leg in range(2):
+        strikes = gait.foot_strikes(grf_y[:, 2 * leg] > 0.0, dt)
+        strikes = strikes[strikes >= first]
+        errors += list(np.abs((phase[strikes, leg] - target_phase + 0.5) % 1.0 - 0.5))
+    normative = cycle_events(speed_class(target_speed, leg_length(params)))["Ipsilateral Foot Off [% cycle]"]
+    R_t = contact_signal(grf_y[first:, 0::2], grf_y[first:, 1::2])
+    stance = float(R_t.mean()) if R_t.size else 1.0
+    return {"strike_phase_error": float(np.mean(errors)) if errors else 0.5,
+            "stance_fraction_error": abs(stance - normative)}
+
+
 def hip_correlation(q: np.ndarray) -> float:
     """Correlation of the right and left hip angles over a run: -1 for legs swinging in
     antiphase (walking), +1 for legs moving together (hopping); 0 for a run too short to tell."""
-    from scbw_body.body_model import LEG_JOINTS_IN_Q
+    from scbw_body.kinematics import leg_angles
 
-    theta = q[:, LEG_JOINTS_IN_Q].reshape(-1, 2, 3)
+    theta = leg_angles(q)
     r, l = theta[:, 0, 2], theta[:, 1, 2]
     if r.size < 2 or r.std() == 0.0 or l.std() == 0.0:
         return 0.0
@@ -57,7 +88,7 @@ def hip_correlation(q: np.ndarray) -> float:
 
 
 def evaluate(params: Params, duration: float, target_speed: float,
-             posture_weight: float = 0.0) -> tuple[float, dict]:
+             posture_weight: float = 0.0, timing_weight: float = 0.0) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -68,7 +99,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + for a run that does not fall: 10 x |mean speed - target| (m/s) + the limit-cycle RMS
            (deg, capped at 30) + 10 x the stride period's relative mismatch with 1/f_PG
            (the gait should be entrained by the pattern generator) + 10 if strikes do not alternate
-         + posture_weight x (knee_excess + trunk_excess (rad) + ankle_at_limit) of posture_terms.
+         + posture_weight x (knee_excess + trunk_excess (rad) + ankle_at_limit) of posture_terms
+         + timing_weight x (strike_phase_error (cycles) + stance_fraction_error) of timing_terms.
     """
     from .headless import Simulation
     from .run import summary_of
@@ -81,6 +113,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         s["hip_correlation"] = hip_correlation(a["q"])
         if posture_weight:
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
+        if timing_weight:
+            s["timing"] = timing_terms(params, a["grf_y"], target_speed)
     finally:
         sim.close()
     if s["diverged"]:
@@ -94,6 +128,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
     cost += 5.0 * max(expected - (s["strides"] + s["left_strikes"]), 0.0)  # steps, not shuffling
     if posture_weight:
         cost += posture_weight * sum(s["posture"].values())
+    if timing_weight:
+        cost += timing_weight * sum(s["timing"].values())
     if not s["fell"]:
         cost += 10.0 * abs(s["mean_speed_mps"] - target_speed)
         rms = s["limit_cycle_rms_deg"]
@@ -106,31 +142,31 @@ def evaluate(params: Params, duration: float, target_speed: float,
 
 
 def evaluate_robust(params: Params, duration: float, target_speed: float, dt_halving: bool,
-                    posture_weight: float = 0.0) -> tuple[float, dict]:
+                    posture_weight: float = 0.0, timing_weight: float = 0.0) -> tuple[float, dict]:
     """evaluate(); with dt_halving, also at half the physics step, and the worse of the two
     counts (a gait that only exists at one step size is a numerical accident, not a gait:
     acceptance test 4 of the walking issue)."""
-    cost, s = evaluate(params, duration, target_speed, posture_weight)
+    cost, s = evaluate(params, duration, target_speed, posture_weight, timing_weight)
     if not dt_halving or cost >= DIVERGED_COST:
         return cost, s
     half = params.with_values({"simulation.dt": params.simulation.dt / 2.0}, origin="tuning candidate at dt/2")
-    cost2, s2 = evaluate(half, duration, target_speed, posture_weight)
+    cost2, s2 = evaluate(half, duration, target_speed, posture_weight, timing_weight)
     s = dict(s, dt_half=s2)
     return max(cost, cost2), s
 
 
 def _worker(args):
-    params, changes, duration, target, dt_halving, posture_weight = args
+    params, changes, duration, target, dt_halving, posture_weight, timing_weight = args
     try:
         return evaluate_robust(params.with_values(changes, origin="tuning candidate"), duration, target, dt_halving,
-                               posture_weight)
+                               posture_weight, timing_weight)
     except Exception as exc:  # a candidate that breaks the simulation is simply a bad candidate
         return 1e6, {"error": repr(exc)}
 
 
 def tune(params: Params, duration: float, generations: int, popsize: int, sigma0: float, seed: int,
          target_speed: float, out: Path, workers: int = 2, dt_halving: bool = False, posture_weight: float = 0.0,
-         log=print) -> dict:
+         timing_weight: float = 0.0, log=print) -> dict:
     import cma
 
     names = list(params.free)
@@ -152,7 +188,8 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
         for gen in range(generations):
             zs = es.ask()
             cands = [dict(zip(names, to_x(z).tolist())) for z in zs]
-            results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, posture_weight) for c in cands])
+            results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, posture_weight, timing_weight)
+                                         for c in cands])
             costs = [r[0] for r in results]
             es.tell(zs, costs)
             i = int(np.argmin(costs))

@@ -64,7 +64,7 @@ def body_arrays(s: np.ndarray) -> dict:
         R_t[:, leg] = L["contact"]
         grf_x[:, 2 * leg], grf_y[:, 2 * leg] = L["heel"]["horizontal"], L["heel"]["vertical"]
         grf_x[:, 2 * leg + 1], grf_y[:, 2 * leg + 1] = L["toe"]["horizontal"], L["toe"]["vertical"]
-    idx = [b + j for b in (3, 6) for j in (2, 1, 0)]
+    idx = [b + j for b in _LEG_Q.values() for j in (2, 1, 0)]      # [ankle, knee, hip] per leg
     return {"q": q, "qd": qd, "grf_x": grf_x, "grf_y": grf_y, "R_t": R_t,
             "theta": q[:, idx].reshape(n, 2, 3), "theta_dot": qd[:, idx].reshape(n, 2, 3),
             "theta_tr": q[:, 2], "theta_tr_dot": qd[:, 2]}

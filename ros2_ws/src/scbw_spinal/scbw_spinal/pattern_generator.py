@@ -47,6 +47,25 @@ class PatternGenerator:
         t = np.asarray(t, dtype=float).reshape(-1, 1)
         return np.mod(self.f_PG * t + self.leg_phase0, 1.0)
 
+    def forward_end_phase(self) -> float:
+        """The phase (cycles, in [0, 1)) at which the epoch FOW (u_PG,5, swing-leg extension) ends
+        and LOA, weight acceptance, begins (Section 2.2.1): where the gait's heel strike belongs.
+        FOW is the longest stretch of the cycle with none of pulses 1-4 on (Eq. 13 taken literally
+        also switches u_PG,5 on for 3.8 ms inside stance; choice C11); its end is the onset of the
+        pulse that follows it."""
+        merged: list[list[float]] = []
+        for a, b in sorted(iv for pulse in self.on_intervals() for iv in pulse):
+            if merged and a <= merged[-1][1]:
+                merged[-1][1] = max(merged[-1][1], b)
+            else:
+                merged.append([a, b])
+        if not merged or (len(merged) == 1 and merged[0][1] - merged[0][0] >= 1.0):
+            raise ValueError("the pattern generator has no FOW epoch (pulses 1-4 leave no gap)")
+        # gap k runs from the end of interval k to the start of interval k + 1 (around the cycle)
+        gaps = [((merged[(k + 1) % len(merged)][0] - merged[k][1]) % 1.0, merged[(k + 1) % len(merged)][0])
+                for k in range(len(merged))]
+        return float(max(gaps)[1] % 1.0)
+
     def pulses(self, t, contact=None) -> np.ndarray:
         """u_PG (n, 2, 5) at times t (s): Eq. 13.
 

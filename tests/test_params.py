@@ -109,3 +109,14 @@ def test_cli_rejects_bad_command_line_values(args, fragment):
 def test_cli_unknown_scenario():
     proc = run_cli("run", "no_such_scenario", "--headless", timeout=120)
     assert_clean_failure(proc, "unknown scenario 'no_such_scenario'", "normal_walking")
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--coordinate", "trunk"], "--coordinate: unknown 'trunk'"),
+    (["--cycles", "1"], "--cycles: expected a whole number >= 2"),
+    (["--eps", "0"], "--eps"),
+])
+def test_stability_rejects_bad_command_line_values(args, fragment):
+    proc = run_cli("stability", "normal_walking", *args, timeout=120)
+    assert_clean_failure(proc, fragment)
+    assert proc.returncode == 2

@@ -5,6 +5,7 @@
     scbw replay FILE [--rate R] [--topics ...]
     scbw bench [--json FILE] [--duration S]
     scbw tune SCENARIO [--duration S] [--generations G] [--popsize P] [--out FILE.json]
+    scbw stability [SCENARIO] [--at-cycle K] [--cycles N] [--eps E] [--coordinate NAME]
 
 Bad input (a parameter or scenario file, a command-line value) stops with a message that
 names the file, the key and what was expected, and a non-zero exit status; no traceback
@@ -135,7 +136,20 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--posture-weight", type=non_negative_float, default=0.0,
                       help="weight of the posture term (stance knee flexion beyond 20 deg, trunk lean "
                            "beyond 9 deg, ankle resting on its range limit); 0 = off")
+    tune.add_argument("--timing-weight", type=non_negative_float, default=0.0,
+                      help="weight of the timing term (heel strikes away from the end of the pattern "
+                           "generator's FOW epoch, stance fraction away from the normative); 0 = off")
     tune.add_argument("--out", type=output_file, default=Path("tune-best.json"))
+
+    stab = sub.add_parser("stability", help="how a small perturbation of the walk grows per cycle (twin runs): "
+                                            "an estimate of its limit cycle's largest Floquet multiplier")
+    stab.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, help="scenario name or file")
+    stab.add_argument("--at-cycle", type=positive_int, default=3, help="perturb after this many pattern-generator cycles")
+    stab.add_argument("--cycles", type=positive_int, default=5, help="cycles to follow the perturbation (>= 2)")
+    stab.add_argument("--eps", type=positive_float, default=1e-5, help="size of the perturbation (m, rad, m/s or rad/s)")
+    stab.add_argument("--coordinate", default="trunk_pitch_rate",
+                      help="the body state entry perturbed, e.g. trunk_pitch_rate, hip_x_rate, right_knee")
+    stab.add_argument("--json", type=output_file, help="write the result as JSON to this file")
     return ap
 
 
@@ -224,8 +238,29 @@ def cmd_tune(args) -> int:
     from .tune import tune
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,
                 args.target_speed, args.out, workers=args.workers,
-                dt_halving=args.dt_halving, posture_weight=args.posture_weight)
+                dt_halving=args.dt_halving, posture_weight=args.posture_weight, timing_weight=args.timing_weight)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
+    return 0
+
+
+def cmd_stability(args) -> int:
+    from .stability import coordinate_names, perturbation_growth
+
+    if args.coordinate not in coordinate_names():
+        raise ParamError(f"--coordinate: unknown '{args.coordinate}'; expected one of {', '.join(coordinate_names())}")
+    if args.cycles < 2:
+        raise ParamError(f"--cycles: expected a whole number >= 2, got {args.cycles}")
+    params = load_scenario(args.scenario)
+    r = perturbation_growth(params, args.at_cycle, args.cycles, args.eps, args.coordinate)
+    r["scenario"] = params.scenario_name
+    print(f"{r['scenario']}: {args.coordinate} + {args.eps:g} at t = {r['perturbed_at_s']:.3f} s")
+    for k, d in enumerate(r["deviation"]):
+        print(f"  cycle {args.at_cycle + 1 + k:3d}: deviation {d:.3e}")
+    m = r["multiplier"]
+    print("  growth per cycle: " + ("n/a (the runs fell too soon)" if m is None else
+                                    f"{m:.2f} ({'unstable' if m > 1 else 'stable'} limit cycle)"))
+    if args.json:
+        args.json.write_text(json.dumps(r, indent=2))
     return 0
 
 
@@ -233,7 +268,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return {"run": cmd_run, "bench": cmd_bench, "tune": cmd_tune, "pulse": cmd_pulse,
-                "replay": cmd_replay, "report": cmd_report}[args.command](args)
+                "replay": cmd_replay, "report": cmd_report, "stability": cmd_stability}[args.command](args)
     except ParamError as exc:
         print(f"scbw: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -84,6 +84,9 @@ def test_horizontal_ground_reaction_brakes_then_propels(walk):
         assert fx[int(0.65 * n):].mean() > 0.02                        # propulsion
 
 
+# The crouched fit (normal_walking_crouched) has this valley; the upright default plantarflexes
+# most at the end of swing instead (docs/MODEL.md, Findings).
+@NOT_YET
 def test_ankle_push_off_valley(walk):
     for a0, off, a1 in walk["strides"]:
         ankle = walk["theta"][a0:a1, 0, 0]

@@ -6,6 +6,7 @@ the model objects.
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import sys
 import time
 
@@ -184,10 +185,49 @@ class ScbwNode(Node):
 
 
 
+# A debugging aid for rare hangs: with SCBW_STALL_TRACE_S=T in the environment, a node whose
+# run loop (spin_until) has not come round for T seconds of wall time prints the Python stack of
+# every thread to stderr (faulthandler), showing where it is stuck. Off when unset.
+STALL_TRACE_ENV = "SCBW_STALL_TRACE_S"
+
+
+def _stall_trace_seconds() -> float | None:
+    import math
+    import os
+
+    text = os.environ.get(STALL_TRACE_ENV)
+    if not text:
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not math.isfinite(v) or v <= 0:
+        print(f"scbw: warning: {STALL_TRACE_ENV}={text!r} ignored (expected a number of seconds > 0)",
+              file=sys.stderr)
+        return None
+    return v
+
+
+STALL_TRACE_S = _stall_trace_seconds()
+
+
+def arm_stall_trace() -> None:
+    if STALL_TRACE_S is not None:
+        faulthandler.dump_traceback_later(STALL_TRACE_S, repeat=False, file=sys.stderr)
+
+
+def disarm_stall_trace() -> None:
+    if STALL_TRACE_S is not None:
+        faulthandler.cancel_dump_traceback_later()
+
+
 def spin_until(node: ScbwNode, executor, condition, timeout_s: float | None = None) -> bool:
     """Spin until condition() holds; raises PeerGone if a peer disappears meanwhile."""
     t0 = time.monotonic()
+    arm_stall_trace()
     while not condition():
+        arm_stall_trace()
         executor.spin_once(timeout_sec=0.02)
         node.check_peers()
         if node.final_status is not None and node.final_status.node != node.get_name():
@@ -205,6 +245,8 @@ def run_and_linger(node, executor) -> int:
     except PeerGone as exc:
         node.status(node._RunStatus.FAILED, f"stopped answering: {exc}")
         code = EXIT_FAILED
+    finally:
+        disarm_stall_trace()
     linger(node, executor)
     return code
 

@@ -114,7 +114,7 @@ def test_cli_unknown_scenario():
 @pytest.mark.parametrize("args, fragment", [
     (["--coordinate", "trunk"], "--coordinate: unknown 'trunk'"),
     (["--cycles", "1"], "--cycles: expected a whole number >= 2"),
-    (["--eps", "0"], "--eps"),
+    (["--eps", "0"], "argument --eps: expected a number > 0"),
 ])
 def test_stability_rejects_bad_command_line_values(args, fragment):
     proc = run_cli("stability", "normal_walking", *args, timeout=120)

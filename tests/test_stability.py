@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from scbw_bringup.stability import coordinate_names, perturbation_growth
+from scbw_bringup.stability import coordinate_names, growth_per_cycle, perturbation_growth
 
 
 def test_an_unperturbed_twin_is_the_same_run(normal_walking):
@@ -23,6 +23,14 @@ def test_deviation_is_linear_in_the_perturbation_and_the_growth_is_not(normal_wa
         assert l / s == pytest.approx(10.0, rel=0.1)
     assert small["multiplier"] == pytest.approx(large["multiplier"], rel=0.1)
     assert small["perturbed_at_s"] == pytest.approx(3 / normal_walking.pattern_generator.f_PG, abs=0.015)
+
+
+def test_growth_per_cycle_known_answers():
+    assert growth_per_cycle([1e-5, 2e-5, 4e-5, 8e-5]) == pytest.approx(2.0)
+    assert growth_per_cycle([9.0, 3.0, 1.0]) == pytest.approx(1.0 / 3.0)
+    assert growth_per_cycle([2.0, 0.0, 8.0]) == pytest.approx(2.0)        # two cycles apart
+    assert growth_per_cycle([0.0, 1.0, float("nan"), 9.0]) == pytest.approx(3.0)         # cycles 1 and 3
+    assert growth_per_cycle([0.0, 0.0]) is None and growth_per_cycle([5.0]) is None
 
 
 def test_bad_arguments_are_refused(normal_walking):

@@ -5,7 +5,7 @@
     scbw replay FILE [--rate R] [--topics ...]
     scbw bench [--json FILE] [--duration S]
     scbw tune SCENARIO [--duration S] [--generations G] [--popsize P] [--out FILE.json]
-    scbw stability [SCENARIO] [--at-cycle K] [--cycles N] [--eps E] [--coordinate NAME]
+    scbw stability [SCENARIO] [--at-cycle K] [--cycles N] [--eps E] [--coordinate NAME] [--json FILE]
 
 Bad input (a parameter or scenario file, a command-line value) stops with a message that
 names the file, the key and what was expected, and a non-zero exit status; no traceback
@@ -235,6 +235,10 @@ def cmd_tune(args) -> int:
     params = load_scenario(args.scenario)
     if not params.free:
         raise ParamError(f"{args.scenario}: the scenario has no [free] table of parameters to tune")
+    if args.timing_weight and params.pattern_generator.reset_on_contact:
+        raise ParamError(f"--timing-weight: {args.scenario} turns on the phase reset (pattern_generator."
+                         "reset_on_contact, addition A2); the timing term measures strikes against the "
+                         "free-running pattern generator and means nothing then")
     from .tune import tune
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,
                 args.target_speed, args.out, workers=args.workers,
@@ -253,11 +257,16 @@ def cmd_stability(args) -> int:
     params = load_scenario(args.scenario)
     r = perturbation_growth(params, args.at_cycle, args.cycles, args.eps, args.coordinate)
     r["scenario"] = params.scenario_name
-    print(f"{r['scenario']}: {args.coordinate} + {args.eps:g} at t = {r['perturbed_at_s']:.3f} s")
+    falls = ", ".join("no fall" if f is None else f"fell at {f:.3f} s" for f in r["fall_s"])
+    if r["perturbed_at_s"] is None:
+        print(f"{r['scenario']}: the run fell before cycle {args.at_cycle} ({falls}); nothing to measure")
+    else:
+        print(f"{r['scenario']}: {args.coordinate} + {args.eps:g} at t = {r['perturbed_at_s']:.3f} s "
+              f"(reference, perturbed: {falls})")
     for k, d in enumerate(r["deviation"]):
         print(f"  cycle {args.at_cycle + 1 + k:3d}: deviation {d:.3e}")
     m = r["multiplier"]
-    print("  growth per cycle: " + ("n/a (the runs fell too soon)" if m is None else
+    print("  growth per cycle: " + ("n/a (fewer than two cycles before a fall)" if m is None else
                                     f"{m:.2f} ({'unstable' if m > 1 else 'stable'} limit cycle)"))
     if args.json:
         args.json.write_text(json.dumps(r, indent=2))

@@ -4,7 +4,7 @@ walk follows.
 
 Method. The pattern generator is a clock (Eq. 13), so a periodic gait repeats with its period
 T = 1/f_PG, and the stroboscopic map x_k = x(kT) has the orbit as a fixed point. Two runs of the
-same scenario are made; in the second, at the first window boundary after `at_cycle` cycles, one
+same scenario are made; in the second, at the window boundary nearest to `at_cycle` cycles, one
 generalised coordinate or rate of the body is changed by eps. Both runs are sampled at whole
 cycles (linear interpolation between steps) and the distance between their states is reported
 cycle by cycle; the geometric mean of its growth is the multiplier estimate. Above 1 the orbit is
@@ -48,6 +48,16 @@ def _strobe(arrays: dict, dt: float, times) -> np.ndarray:
     return out
 
 
+def growth_per_cycle(deviation) -> float | None:
+    """Geometric mean growth per cycle of a deviation sampled once per cycle: (d_j / d_i)^(1/(j-i))
+    between the first and the last positive sample i < j; None without two positive samples."""
+    idx = [k for k, v in enumerate(deviation) if v > 0.0 and np.isfinite(v)]
+    if len(idx) < 2:
+        return None
+    i, j = idx[0], idx[-1]
+    return float((deviation[j] / deviation[i]) ** (1.0 / (j - i)))
+
+
 def _run(params, switch_step: int, end_s: float, index: int | None, eps: float):
     from .headless import Simulation
 
@@ -69,9 +79,9 @@ def perturbation_growth(params, at_cycle: int = 3, cycles: int = 5, eps: float =
                         coordinate: str = "trunk_pitch_rate") -> dict:
     """Twin-run estimate of the walk's largest Floquet multiplier (see the module docstring).
 
-    Returns {"coordinate", "eps", "perturbed_at_s", "deviation": [distance at cycles
-    at_cycle + 1 .. at_cycle + cycles, while both runs stand], "multiplier": geometric mean
-    growth per cycle (None with fewer than two deviations), "fall_s": [reference, perturbed]}."""
+    Returns {"coordinate", "eps", "perturbed_at_s" (None when the reference fell before),
+    "deviation": [distance at cycles at_cycle + 1 .. at_cycle + cycles, before either run fell],
+    "multiplier": growth_per_cycle(deviation), "fall_s": [reference, perturbed]}."""
     names = coordinate_names()
     if coordinate not in names:
         raise ValueError(f"unknown coordinate '{coordinate}'; expected one of {', '.join(names)}")
@@ -87,11 +97,10 @@ def perturbation_growth(params, at_cycle: int = 3, cycles: int = 5, eps: float =
     end_s = times[-1] + 2 * dt
     ref, dt, fall_ref = _run(params, switch_step, end_s, None, 0.0)
     per, _, fall_per = _run(params, switch_step, end_s, names.index(coordinate), eps)
-    d = np.linalg.norm(_strobe(ref, dt, times) - _strobe(per, dt, times), axis=1)
+    first_fall = min((f for f in (fall_ref, fall_per) if f is not None), default=np.inf)
+    standing = [t for t in times if t < first_fall]
+    d = np.linalg.norm(_strobe(ref, dt, standing) - _strobe(per, dt, standing), axis=1) if standing else []
     d = [float(v) for v in d if np.isfinite(v)]
-    positive = [v for v in d if v > 0.0]
-    multiplier = None
-    if len(positive) >= 2:
-        multiplier = float((positive[-1] / positive[0]) ** (1.0 / (len(positive) - 1)))
-    return {"coordinate": coordinate, "eps": eps, "perturbed_at_s": switch_step * dt, "deviation": d,
-            "multiplier": multiplier, "fall_s": [fall_ref, fall_per]}
+    perturbed_at = switch_step * dt if fall_ref is None or fall_ref > switch_step * dt else None
+    return {"coordinate": coordinate, "eps": eps, "perturbed_at_s": perturbed_at, "deviation": d,
+            "multiplier": growth_per_cycle(d), "fall_s": [fall_ref, fall_per]}

@@ -9,7 +9,7 @@ import pytest
 
 from conftest import ROOT, run_cli
 
-from scbw_body.body_model import LEG_JOINTS_IN_Q
+from scbw_body.kinematics import LEG_JOINTS_IN_Q
 from scbw_bringup.report import cycle_events
 from scbw_bringup.tune import KNEE_STANCE_MAX, LIMIT_MARGIN, hip_correlation, posture_terms, timing_terms
 from scbw_spinal.pattern_generator import PatternGenerator
@@ -61,8 +61,8 @@ def test_timing_terms_known_answers(normal_walking):
     for leg, (offset, stance) in enumerate(((0.05, 0.7), (-0.10, 0.5))):
         since = (phase[:, leg] - (end + offset)) % 1.0           # cycles since this leg's strike
         grf_y[:, 2 * leg] = np.where(since < stance, 500.0, 0.0)  # the heel carries the stance
-    grf_y[:10] = 0.0                                             # start in the air: the first strikes are
-    t = timing_terms(p, grf_y, 1.2)                              # in cycle 1 (right) and 0 (left)
+    grf_y[:10] = 0.0                                             # start in the air
+    t = timing_terms(p, grf_y, 1.2)
     assert t["strike_phase_error"] == pytest.approx(0.075, abs=1e-3)
     free = cycle_events("Free")["Ipsilateral Foot Off [% cycle]"]
     assert t["stance_fraction_error"] == pytest.approx(abs(0.6 - free), abs=5e-3)
@@ -72,8 +72,13 @@ def test_timing_terms_known_answers(normal_walking):
     t = timing_terms(p, grf_y, 1.2)
     assert t["strike_phase_error"] == pytest.approx(0.0, abs=1e-3)
     assert t["stance_fraction_error"] == pytest.approx(0.0, abs=5e-3)
-    # no heel strike at all: the worst strike error
+    # no heel strike at all, or only in the first cycle (left out): the worst strike error
     assert timing_terms(p, np.zeros((n, 4)), 1.2)["strike_phase_error"] == 0.5
+    first_only = np.zeros((n, 4))
+    first_only[300:600, 0] = 500.0                               # one right strike, 0.15 s into the run
+    assert timing_terms(p, first_only, 1.2)["strike_phase_error"] == 0.5
+    with pytest.raises(ValueError, match="phase reset"):
+        timing_terms(p.with_values({"pattern_generator.reset_on_contact": True}, origin="test"), grf_y, 1.2)
 
 
 def test_hip_correlation_tells_walking_from_hopping():

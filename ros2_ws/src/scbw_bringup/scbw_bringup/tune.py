@@ -58,6 +58,9 @@ def timing_terms(params: Params, grf_y: np.ndarray, target_speed: float) -> dict
     from . import gait
     from .report import cycle_events, leg_length, speed_class
 
+    if params.pattern_generator.reset_on_contact:
+        raise ValueError("the timing term measures strikes against the free-running pattern generator; "
+                         "with the phase reset (addition A2) on it means nothing")
     dt = params.simulation.dt
     pg = PatternGenerator(params)
     first = int(round(1.0 / (pg.f_PG * dt)))

@@ -30,12 +30,16 @@ STATE_AND_COMMANDS = ["/scbw/initial_state", "/scbw/body_state", "/scbw/muscle_s
 def own_ros_domain():
     """Keep these graphs apart from anything else running on the machine."""
     old = os.environ.get("ROS_DOMAIN_ID")
+    old_trace = os.environ.get("SCBW_STALL_TRACE_S")
     os.environ["ROS_DOMAIN_ID"] = str(random.randint(20, 99))
     # a node stuck for 2 s prints its threads' stacks (scbw_core.node_common, STALL_TRACE_ENV):
     # should a graph test ever hang, its stderr says where
     os.environ["SCBW_STALL_TRACE_S"] = "2.0"
     yield
-    os.environ.pop("SCBW_STALL_TRACE_S", None)
+    if old_trace is None:
+        os.environ.pop("SCBW_STALL_TRACE_S", None)
+    else:
+        os.environ["SCBW_STALL_TRACE_S"] = old_trace
     if old is None:
         os.environ.pop("ROS_DOMAIN_ID", None)
     else:

@@ -5,12 +5,13 @@ from __future__ import annotations
 from scbw_core import messages as M
 from scbw_core.messages import clock_batch, muscle_batch, spinal_batch
 from scbw_core.recording import McapRecorder, qos_yaml
-from scbw_core.topics import TOPICS
+from scbw_core.topics import CLOCK_DEPTH, TOPICS
 
 LATCHED_DEPTH = {"/scbw/initial_state": 1, "/scbw/status": 100}     # transient local, keep last N
+KEEP_LAST_DEPTH = {**LATCHED_DEPTH, "/clock": CLOCK_DEPTH}          # the others keep all
 QOS = {t.name: qos_yaml(durability="transient_local" if t.name in LATCHED_DEPTH else "volatile",
-                        history="keep_last" if t.name in LATCHED_DEPTH else "keep_all",
-                        depth=LATCHED_DEPTH.get(t.name, 0)) for t in TOPICS}
+                        history="keep_last" if t.name in KEEP_LAST_DEPTH else "keep_all",
+                        depth=KEEP_LAST_DEPTH.get(t.name, 0)) for t in TOPICS}
 
 
 def open_channels(rec: McapRecorder) -> None:

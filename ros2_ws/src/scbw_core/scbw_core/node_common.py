@@ -18,6 +18,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.utilities import remove_ros_args
 
 from .params import ParamError, load_scenario
+from .topics import CLOCK_DEPTH
 
 # every window matters: reliable, keep everything until delivered
 QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
@@ -33,8 +34,8 @@ QOS_LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Re
 # that dies without leaving (or stops reading) can never block the body's loop, as a keep-all
 # writer would until the dead reader's lease ran out. The recorder (reliable, keep all) still
 # gets every message: it reads the body's keep-all body_state in the same loop, so it can never
-# fall CLOCK_DEPTH messages (4 windows each: 60 s of simulated time) behind.
-CLOCK_DEPTH = 1000
+# fall far behind: a reliable keep-all stream to a lagging reader holds its writer back; the
+# margin is CLOCK_DEPTH messages, 4 windows each, 60 s of simulated time.
 QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=CLOCK_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
 # the initial state reaches nodes that start later

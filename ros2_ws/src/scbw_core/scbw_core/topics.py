@@ -3,6 +3,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+# /clock keeps only its last CLOCK_DEPTH messages (reliable): see node_common.QOS_CLOCK
+CLOCK_DEPTH = 1000
+
 
 @dataclass(frozen=True)
 class Topic:

@@ -1,7 +1,7 @@
 """The gait of normal walking has the features of the paper's Section 3.1, on a fresh run.
 
 The acceptance numbers are asserted as the walking issue states them. The fitted gait does
-not meet them yet (it falls after a few seconds, crouched; docs/MODEL.md, Findings): those
+not meet them yet (it falls after a few seconds; docs/MODEL.md, Findings): those
 tests are marked xfail(strict=True), so they still run, still report, and fail the suite
 the day they start passing, which is when the marker must go."""
 from __future__ import annotations

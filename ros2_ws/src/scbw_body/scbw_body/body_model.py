@@ -15,13 +15,11 @@ from scbw_core.jit import njit
 from .activation import ExcitationContraction, ec_step
 from .anthropometry import Anthropometry, from_params
 from .ground import Ground, contact_signal, ground_reaction
-from .kinematics import LEG_JOINTS_IN_Q, N_Q, PITCH, PlanarKinematics, add_point_forces, contact_points, \
-    leg_angles, q_from_leg_angles
+from .kinematics import N_Q, PITCH, PlanarKinematics, add_point_forces, contact_points, leg_angles, \
+    q_from_leg_angles
 from .knee_lock import knee_lock_torque
 from .muscles import MuscleModel, activation_terms, muscle_step
 from .planar_body import PlanarBody
-
-
 
 
 @dataclass

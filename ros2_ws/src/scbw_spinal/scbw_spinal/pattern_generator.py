@@ -110,6 +110,9 @@ class PatternGenerator:
         out = []
         half = np.arccos(self.h) / (2.0 * np.pi)
         for i in range(4):
+            if half[i] <= 0.0:                       # h_i = 1: the pulse never switches on
+                out.append([])
+                continue
             a, b = (self.phi[i] - half[i]) % 1.0, (self.phi[i] + half[i]) % 1.0
             out.append([(a, b)] if a < b else [(a, 1.0), (0.0, b)])
         return out

@@ -100,7 +100,8 @@ def test_one_generation_stays_in_bounds(tmp_path):
         '[free]\n"muscles.Theta_eq[1]" = [-0.4, 0.0]\n"cerebrocerebellum.output_scale" = [1.0, 100.0]\n')
     out = tmp_path / "best.json"
     r = run_cli("tune", str(scenario), "--duration", "0.3", "--generations", "1", "--popsize", "4",
-                "--workers", "1", "--dt-halving", "--posture-weight", "10", "--out", str(out), cwd=ROOT)
+                "--workers", "1", "--dt-halving", "--posture-weight", "10", "--timing-weight", "5", "--out", str(out),
+                cwd=ROOT)
     assert r.returncode == 0, r.stderr
     best = json.loads(out.read_text())
     assert -0.4 <= best["values"]["muscles.Theta_eq[1]"] <= 0.0
@@ -108,6 +109,12 @@ def test_one_generation_stays_in_bounds(tmp_path):
     assert best["summary"]["sim_duration_s"] == pytest.approx(0.3)
     assert best["summary"]["dt_half"]["sim_duration_s"] == pytest.approx(0.3)
     assert set(best["summary"]["posture"]) == {"knee_excess_rad", "trunk_excess_rad", "ankle_at_limit"}
+    assert best["summary"]["timing"]["strike_phase_error"] == 0.5      # 0.3 s: no strike after the first cycle
     assert len(best["history"]) == 1
     bad = run_cli("tune", str(scenario), "--posture-weight", "-1", cwd=ROOT)
     assert bad.returncode == 2 and "--posture-weight" in bad.stderr and "Traceback" not in bad.stderr
+    reset = tmp_path / "tune_reset.toml"
+    reset.write_text(scenario.read_text().replace("[free]", "[pattern_generator]\nreset_on_contact = true\n[free]"))
+    bad = run_cli("tune", str(reset), "--timing-weight", "1", "--generations", "1", cwd=ROOT)
+    assert bad.returncode == 2 and "--timing-weight" in bad.stderr and "phase reset" in bad.stderr, bad.stderr
+    assert "Traceback" not in bad.stderr

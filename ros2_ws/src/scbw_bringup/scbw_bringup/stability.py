@@ -70,7 +70,7 @@ def _run(params, switch_step: int, end_s: float, index: int | None, eps: float):
             sim.body.body.reset(y[:N_Q], y[N_Q:])
         if not sim.fell:
             sim.run(end_s - sim.t)
-        return sim.rec.arrays(), sim.dt, sim.fall_time
+        return sim.rec.arrays(), sim.fall_time
     finally:
         sim.close()
 
@@ -95,8 +95,8 @@ def perturbation_growth(params, at_cycle: int = 3, cycles: int = 5, eps: float =
     switch_step = int(round(at_cycle * T / dt / N)) * N
     times = [k * T for k in range(at_cycle + 1, at_cycle + cycles + 1)]
     end_s = times[-1] + 2 * dt
-    ref, dt, fall_ref = _run(params, switch_step, end_s, None, 0.0)
-    per, _, fall_per = _run(params, switch_step, end_s, names.index(coordinate), eps)
+    ref, fall_ref = _run(params, switch_step, end_s, None, 0.0)
+    per, fall_per = _run(params, switch_step, end_s, names.index(coordinate), eps)
     first_fall = min((f for f in (fall_ref, fall_per) if f is not None), default=np.inf)
     standing = [t for t in times if t < first_fall]
     d = np.linalg.norm(_strobe(ref, dt, standing) - _strobe(per, dt, standing), axis=1) if standing else []

@@ -79,6 +79,18 @@ def test_graph_gives_the_headless_trajectory_and_bytes(tmp_path, scenario, secon
         assert len(a[t]) > 0 and a[t] == b[t], t
 
 
+def test_the_graph_runs_with_an_empty_numba_cache(tmp_path):
+    """The first run on a fresh machine, or the first after a jitted source file was edited:
+    every node compiles its per-step functions before it first answers its peers (warm_up),
+    so that no node falls silent for the seconds compiling takes in the middle of the run."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    code, out, err = finish(scbw("run", "normal_walking", "--duration", 1.0, "--out", tmp_path / "g.mcap", "--quiet",
+                                 env=env))
+    assert code == 0, err
+    assert json.loads(out)["sim_duration_s"] == pytest.approx(1.0)
+    assert any((tmp_path / "numba").rglob("*.nbi")), "the run did not compile into the given cache"
+
+
 def test_recording_reads_with_an_independent_reader(tmp_path):
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scbw_core.delay_line import window_steps
 from scbw_core.jit import njit
 from .activation import ExcitationContraction, ec_step
 from .anthropometry import Anthropometry, from_params
@@ -259,3 +260,16 @@ class BodyModel:
 
     def close(self) -> None:
         self.body.close()
+
+
+def warm_up(params) -> None:
+    """numba compiles the per-step functions at their first call (or loads them from its cache,
+    scbw_core.jit). One window of a throwaway body makes that happen now: a node that does it
+    in its first window of a run, with a cold cache (a fresh machine, an edited source file),
+    is silent for seconds and its peers would declare it gone."""
+    model = BodyModel(params)
+    try:
+        model.initial_samples()
+        model.advance(np.zeros((window_steps(params), 2, 9)))
+    finally:
+        model.close()

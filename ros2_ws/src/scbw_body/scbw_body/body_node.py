@@ -17,7 +17,7 @@ from scbw_core.delay_line import window_steps
 from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_CLOCK, QOS_LATCHED, QOS_STREAM, ScbwNode,
                                    load_or_exit, node_arguments, run_and_linger, run_node, spin_until)
 
-from .body_model import BodyModel, end_message
+from .body_model import BodyModel, end_message, warm_up
 
 EXIT_FELL = 3
 PROGRESS_EVERY_S = 5.0          # simulated seconds between progress lines
@@ -46,6 +46,7 @@ class BodyNode(ScbwNode):
         self.ready_pubs = {self.state_pub: 2 + with_recorder, self.muscle_pub: int(with_recorder),
                            self.clock_pub: int(with_recorder)}
         self.ready_subs = {u_alpha: 1}
+        warm_up(params)                 # compiled before this node first answers its peers
 
     def _on_u_alpha(self, data: bytes) -> None:
         try:

@@ -5,11 +5,14 @@ from __future__ import annotations
 from scbw_core import messages as M
 from scbw_core.messages import clock_batch, muscle_batch, spinal_batch
 from scbw_core.recording import McapRecorder, qos_yaml
-from scbw_core.topics import CLOCK_DEPTH, TOPICS
+from scbw_core.topics import CLOCK_DEPTH, HEARTBEAT_DEPTH, TOPICS
 
 LATCHED_DEPTH = {"/scbw/initial_state": 1, "/scbw/status": 100}     # transient local, keep last N
-KEEP_LAST_DEPTH = {**LATCHED_DEPTH, "/clock": CLOCK_DEPTH}          # the others keep all
-QOS = {t.name: qos_yaml(durability="transient_local" if t.name in LATCHED_DEPTH else "volatile",
+KEEP_LAST_DEPTH = {**LATCHED_DEPTH, "/clock": CLOCK_DEPTH,           # the others keep all
+                   "/scbw/heartbeat": HEARTBEAT_DEPTH}
+BEST_EFFORT = {"/scbw/heartbeat"}                                     # the others are reliable
+QOS = {t.name: qos_yaml(reliability="best_effort" if t.name in BEST_EFFORT else "reliable",
+                        durability="transient_local" if t.name in LATCHED_DEPTH else "volatile",
                         history="keep_last" if t.name in KEEP_LAST_DEPTH else "keep_all",
                         depth=KEEP_LAST_DEPTH.get(t.name, 0)) for t in TOPICS}
 

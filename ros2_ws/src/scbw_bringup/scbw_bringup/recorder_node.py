@@ -12,8 +12,8 @@ import struct
 import sys
 import time
 
-from scbw_core.node_common import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, QOS_LATCHED, QOS_STREAM, Interrupted, PeerGone,
-                                   ScbwNode, load_or_exit, node_arguments, run_node)
+from scbw_core.node_common import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, Interrupted, PeerGone, ScbwNode, load_or_exit,
+                                   node_arguments, run_node, subscription_qos)
 from scbw_core.recording import McapRecorder
 from scbw_core.topics import TOPICS
 
@@ -39,9 +39,8 @@ class RecorderNode(ScbwNode):
         self.rec.metadata("scbw", {"scenario": params.scenario_name, "description": params.description,
                                    "source_files": list(params.source_files), "params": params.as_dict()})
         for t in TOPICS:
-            qos = QOS_LATCHED if t.name == "/scbw/initial_state" else QOS_STREAM
             sub = self.create_subscription(msg_class(t.type), t.name, lambda data, topic=t.name: self._on(topic, data),
-                                           qos, raw=True)
+                                           subscription_qos(t.name), raw=True)
             if t.windowed:                      # the stream topics must reach the file from the start
                 self.ready_subs[sub] = 1
 
@@ -80,7 +79,7 @@ def main(argv=None) -> int:
         try:
             while node.final_status is None and not interrupted.set:
                 executor.spin_once(timeout_sec=0.05)
-                node.check_peers()
+                node.check_peers(executor)
             drain(node, executor)                   # the run has ended: what is still in flight
             if interrupted.set:
                 node.status(node._RunStatus.FAILED, "interrupted")

@@ -18,7 +18,7 @@ def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for
     find the publishers; with wait_for_subscribers, until every topic has one (at most wait_limit_s)."""
     import rclpy
     from mcap.reader import make_reader
-    from scbw_core.node_common import QOS_CLOCK, QOS_LATCHED, QOS_STREAM
+    from scbw_core.node_common import qos_for
 
     messages, truncated, _ = read_messages(path, topics=topics)
     if not messages:
@@ -37,8 +37,7 @@ def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for
     rclpy.init()
     node = rclpy.create_node("scbw_replay")
     try:
-        qos = {"/scbw/initial_state": QOS_LATCHED, "/clock": QOS_CLOCK}        # as the graph publishes them
-        pubs = {t: node.create_publisher(msg_class(types[t]), t, qos.get(t, QOS_STREAM))
+        pubs = {t: node.create_publisher(msg_class(types[t]), t, qos_for(t))          # as the graph publishes them
                 for t in sorted({t for t, _, _ in messages})}
         t_wait = time.monotonic()
         while True:                                                  # let subscribers discover us

@@ -18,7 +18,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.utilities import remove_ros_args
 
 from .params import ParamError, load_scenario
-from .topics import CLOCK_DEPTH
+from .topics import CLOCK_DEPTH, HEARTBEAT_DEPTH
 
 # every window matters: reliable, keep everything until delivered
 QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
@@ -41,10 +41,29 @@ QOS_CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=CLOCK_DEPTH, relia
 # the initial state reaches nodes that start later
 QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# heartbeats: best effort. A sign of life must never wait for an older one: on a reliable topic a
+# lost sample holds back every later one until the writer's next repair (Fast DDS: a heartbeat
+# period of 3 s), longer than PEER_TIMEOUT_S, so a lost beat could make a live node look dead.
+# A lost best-effort beat is simply replaced by the next one, HEARTBEAT_PERIOD_S later.
+QOS_HEARTBEAT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=HEARTBEAT_DEPTH,
+                           reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+
+
+def qos_for(topic: str) -> QoSProfile:
+    """The QoS a graph topic is published with (by the nodes and by replay), and recorded with."""
+    return {"/scbw/initial_state": QOS_LATCHED, "/clock": QOS_CLOCK, "/scbw/heartbeat": QOS_HEARTBEAT,
+            "/scbw/status": QOS_STATUS}.get(topic, QOS_STREAM)
+
+
+def subscription_qos(topic: str) -> QoSProfile:
+    """The QoS a reader that wants every message of a graph topic (the recorder) subscribes with:
+    reliable and keep all, except the latched initial state and the best-effort heartbeats."""
+    return {"/scbw/initial_state": QOS_LATCHED, "/scbw/heartbeat": QOS_HEARTBEAT}.get(topic, QOS_STREAM)
 
 HEARTBEAT_PERIOD_S = 0.25       # wall clock
 PEER_TIMEOUT_S = 1.5            # a peer silent this long (wall clock) is declared gone
 STARTUP_TIMEOUT_S = 60.0        # how long to wait for peers to appear at start
+DRAIN_BEFORE_VERDICT_S = 0.05   # wall time spent taking what has arrived before declaring a peer gone
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -103,8 +122,8 @@ class ScbwNode(Node):
         self.step = 0                       # the simulation step this node has reached
         self.dt_ns = 500_000
         self.status_pub = self.create_publisher(RunStatus, "/scbw/status", QOS_STATUS)
-        self.heartbeat_pub = self.create_publisher(RunStatus, "/scbw/heartbeat", QOS_STREAM)
-        self.create_subscription(RunStatus, "/scbw/heartbeat", self._on_heartbeat, QOS_STREAM)
+        self.heartbeat_pub = self.create_publisher(RunStatus, "/scbw/heartbeat", QOS_HEARTBEAT)
+        self.create_subscription(RunStatus, "/scbw/heartbeat", self._on_heartbeat, QOS_HEARTBEAT)
         self.create_subscription(RunStatus, "/scbw/status", self._on_status, QOS_STREAM)
         self.create_timer(HEARTBEAT_PERIOD_S, self._beat)
         self.started = time.monotonic()
@@ -170,7 +189,15 @@ class ScbwNode(Node):
                 gone.append(p)
         return gone
 
-    def check_peers(self) -> None:
+    def check_peers(self, executor) -> None:
+        """Raise PeerGone for peers silent too long. Before a peer is declared gone, what has
+        already arrived is taken (this node may itself have been held up, by the scheduler or
+        by its own work, with the peer's beats waiting in its queues)."""
+        if not self.missing_peers():
+            return
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < DRAIN_BEFORE_VERDICT_S:
+            executor.spin_once(timeout_sec=0.0)
         gone = self.missing_peers()
         if gone:
             raise PeerGone(", ".join(gone))
@@ -230,7 +257,7 @@ def spin_until(node: ScbwNode, executor, condition, timeout_s: float | None = No
     while not condition():
         arm_stall_trace()
         executor.spin_once(timeout_sec=0.02)
-        node.check_peers()
+        node.check_peers(executor)
         if node.final_status is not None and node.final_status.node != node.get_name():
             return False
         if timeout_s is not None and time.monotonic() - t0 > timeout_s:

@@ -5,6 +5,8 @@ from dataclasses import dataclass
 
 # /clock keeps only its last CLOCK_DEPTH messages (reliable): see node_common.QOS_CLOCK
 CLOCK_DEPTH = 1000
+# /scbw/heartbeat is best effort, keeping its last HEARTBEAT_DEPTH messages: see node_common.QOS_HEARTBEAT
+HEARTBEAT_DEPTH = 10
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scbw_core.delay_line import DelayLine
+from scbw_core.delay_line import DelayLine, window_steps
 
 from .pattern_generator import PatternGenerator
 from .reflex import SegmentalReflex
@@ -90,3 +90,11 @@ class SpinalCord:
         u_alpha = u_desc + u_SP + u_reflex + u_v                                              # Eq. 28
         # motoneuron output: non-negative and saturating (choice C15)
         return np.clip(u_alpha, 0.0 if self.rectify else -self.u_max, self.u_max)
+
+
+def warm_up(params) -> None:
+    """numba compiles the per-step functions at their first call (or loads them from its cache,
+    scbw_core.jit). One window of a throwaway spinal cord makes that happen now: a node that does it
+    in its first window of a run, with a cold cache (a fresh machine, an edited source file),
+    is silent for seconds and its peers would declare it gone."""
+    SpinalCord(params, np.zeros((2, 3)), np.zeros(2)).alpha_command(0, window_steps(params))

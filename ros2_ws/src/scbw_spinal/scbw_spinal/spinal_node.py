@@ -19,7 +19,7 @@ from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM
                                    load_or_exit, node_arguments, run_node, spin_until)
 
 from .pulse_message import from_message
-from .spinal_cord import SpinalCord
+from .spinal_cord import SpinalCord, warm_up
 from .voluntary import PulseError
 
 
@@ -46,6 +46,7 @@ class SpinalNode(ScbwNode):
         self.create_subscription(VoluntaryPulse, "/scbw/voluntary_pulse", self._on_pulse, QOS_STREAM)
         self.ready_pubs = {self.u_alpha_pub: 1 + with_recorder, self.spinal_pub: int(with_recorder)}
         self.ready_subs = {s: 1 for s in subs}
+        warm_up(params)                 # compiled before this node first answers its peers
 
     def _on_initial(self, data: bytes) -> None:
         if self.cord is None:

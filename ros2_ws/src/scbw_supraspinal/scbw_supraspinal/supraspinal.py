@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scbw_core.delay_line import DelayLine
+from scbw_core.delay_line import DelayLine, window_steps
 
 from .cerebellum import CerebroCerebellarChannel
 from .com_estimate import x_com_hat
@@ -66,3 +66,11 @@ class Supraspinal:
             gate = np.ones_like(R_t)
         u_ves = u_ves * gate[:, :, None]                                      # (n, 2, 9)
         return u_d + u_ves, {"x_com_hat": y[:, :2], "u_cb": u_cb, "u_d": u_d, "u_ves": u_ves}
+
+
+def warm_up(params) -> None:
+    """numba compiles the per-step functions at their first call (or loads them from its cache,
+    scbw_core.jit). One window of a throwaway supraspinal system makes that happen now: a node that does it
+    in its first window of a run, with a cold cache (a fresh machine, an edited source file),
+    is silent for seconds and its peers would declare it gone."""
+    Supraspinal(params, np.zeros((2, 3)), np.zeros((2, 3)), 0.0, 0.0, np.zeros(2)).descending(0, window_steps(params))

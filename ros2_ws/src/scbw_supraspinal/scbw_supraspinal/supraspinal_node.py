@@ -16,7 +16,7 @@ from scbw_core.delay_line import window_steps
 from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, ScbwNode, run_and_linger,
                                    load_or_exit, node_arguments, run_node, spin_until)
 
-from .supraspinal import Supraspinal
+from .supraspinal import Supraspinal, warm_up
 
 
 class SupraspinalNode(ScbwNode):
@@ -37,6 +37,7 @@ class SupraspinalNode(ScbwNode):
                 self.create_subscription(BodyState, "/scbw/body_state", self._on_state, QOS_STREAM, raw=True)]
         self.ready_pubs = {self.desc_pub: 1 + with_recorder}
         self.ready_subs = {s: 1 for s in subs}
+        warm_up(params)                 # compiled before this node first answers its peers
 
     def _on_initial(self, data: bytes) -> None:
         if self.supra is None:

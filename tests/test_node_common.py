@@ -1,0 +1,98 @@
+"""What every node shares (scbw_core.node_common): the watch on its peers, and the QoS table
+that the nodes, replay and the recordings' metadata agree on."""
+from __future__ import annotations
+
+import os
+import random
+import threading
+import time
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+pytest.importorskip("scbw_msgs.msg")
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy  # noqa: E402
+
+from scbw_core import node_common as NC  # noqa: E402
+from scbw_core.topics import TOPICS  # noqa: E402
+
+
+@pytest.fixture()
+def ros():
+    old = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = str(random.randint(100, 160))
+    rclpy.init()
+    yield
+    rclpy.shutdown()
+    if old is None:
+        os.environ.pop("ROS_DOMAIN_ID", None)
+    else:
+        os.environ["ROS_DOMAIN_ID"] = old
+
+
+def spin_in_thread(node):
+    executor = rclpy.executors.SingleThreadedExecutor()
+    executor.add_node(node)
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.02)
+
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    return stop, thread
+
+
+def test_a_node_held_up_past_the_timeout_takes_the_waiting_beats_before_it_declares_a_peer_gone(ros):
+    watcher = NC.ScbwNode("test_watcher", ["test_beater"])
+    beater = NC.ScbwNode("test_beater", [])
+    stop, thread = spin_in_thread(beater)
+    executor = rclpy.executors.SingleThreadedExecutor()
+    executor.add_node(watcher)
+    try:
+        t0 = time.monotonic()
+        while "test_beater" not in watcher.last_seen and time.monotonic() - t0 < 20.0:
+            executor.spin_once(timeout_sec=0.05)
+        assert "test_beater" in watcher.last_seen, "the beater's heartbeats never arrived"
+        time.sleep(NC.PEER_TIMEOUT_S + 0.5)          # the watcher is held up; the beater keeps beating
+        assert watcher.missing_peers() == ["test_beater"]       # by what the watcher has taken so far
+        watcher.check_peers(executor)                # takes the beats waiting in its queue: no verdict
+        assert watcher.missing_peers() == []
+        stop.set()                                   # now the beater really goes silent
+        thread.join()
+        t_silent = time.monotonic()
+        with pytest.raises(NC.PeerGone, match="test_beater"):
+            while time.monotonic() - t_silent < NC.PEER_TIMEOUT_S + 2.0:
+                executor.spin_once(timeout_sec=0.05)
+                watcher.check_peers(executor)
+        assert time.monotonic() - t_silent >= NC.PEER_TIMEOUT_S - NC.HEARTBEAT_PERIOD_S
+    finally:
+        stop.set()
+        watcher.destroy_node()
+        beater.destroy_node()
+
+
+def parse_qos_yaml(text: str) -> dict:
+    fields = {}
+    for line in text.splitlines():
+        key, _, value = line.strip().lstrip("- ").partition(":")
+        if key in ("history", "depth", "reliability", "durability"):
+            fields[key] = value.strip()
+    return fields
+
+
+@pytest.mark.parametrize("topic", [t.name for t in TOPICS])
+def test_the_recordings_qos_metadata_is_the_qos_the_topic_is_published_with(topic):
+    from scbw_bringup.graph_io import QOS
+
+    q = NC.qos_for(topic)
+    recorded = parse_qos_yaml(QOS[topic])
+    keep_all = q.history == HistoryPolicy.KEEP_ALL
+    assert recorded == {"history": "keep_all" if keep_all else "keep_last",
+                        "depth": "0" if keep_all else str(q.depth),
+                        "reliability": {ReliabilityPolicy.RELIABLE: "reliable",
+                                        ReliabilityPolicy.BEST_EFFORT: "best_effort"}[q.reliability],
+                        "durability": {DurabilityPolicy.VOLATILE: "volatile",
+                                       DurabilityPolicy.TRANSIENT_LOCAL: "transient_local"}[q.durability]}

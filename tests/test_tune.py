@@ -103,6 +103,7 @@ def test_one_generation_stays_in_bounds(tmp_path):
                 "--workers", "1", "--dt-halving", "--posture-weight", "10", "--timing-weight", "5", "--out", str(out),
                 cwd=ROOT)
     assert r.returncode == 0, r.stderr
+    assert "Warning" not in r.stderr, r.stderr        # a range through or up to 0 is linear, and quiet
     best = json.loads(out.read_text())
     assert -0.4 <= best["values"]["muscles.Theta_eq[1]"] <= 0.0
     assert 1.0 <= best["values"]["cerebrocerebellum.output_scale"] <= 100.0

@@ -178,9 +178,12 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
     lo = np.array([params.free[n][0] for n in names])
     hi = np.array([params.free[n][1] for n in names])
     log_scale = np.array([lo_ > 0 and hi_ / lo_ >= 20.0 for lo_, hi_ in zip(lo, hi)])   # wide ranges: log scale
-    to_x = lambda z: np.where(log_scale, lo * (hi / lo) ** np.asarray(z), lo + np.asarray(z) * (hi - lo))
+    # the log-scale formulas see only the log-scale entries' values (no warnings from the others)
+    lo_log, ratio = np.where(log_scale, lo, 1.0), np.where(log_scale, hi / np.where(log_scale, lo, 1.0), np.e)
+    to_x = lambda z: np.where(log_scale, lo_log * ratio ** np.asarray(z), lo + np.asarray(z) * (hi - lo))
     x0 = np.array([_current(params, n) for n in names])
-    z0 = np.where(log_scale, np.log(np.clip(x0, lo, hi) / lo) / np.log(hi / lo), (x0 - lo) / (hi - lo))
+    x0_log = np.where(log_scale, np.clip(x0, lo, hi), 1.0)
+    z0 = np.where(log_scale, np.log(x0_log / lo_log) / np.log(ratio), (x0 - lo) / (hi - lo))
     z0 = np.clip(z0, 0.0, 1.0)
     es = cma.CMAEvolutionStrategy(z0.tolist(), sigma0, {"bounds": [0.0, 1.0], "popsize": popsize,
                                                         "seed": seed, "verbose": -9})

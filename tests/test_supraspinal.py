@@ -47,3 +47,19 @@ def test_ves_reaches_the_chosen_legs(params, legs, expected):
     reached = np.abs(parts["u_ves"][-1]).sum(axis=1) > 0
     assert parts["u_ves"][-1, 0, 0] > 0     # leaning back: the hip flexor IP is excited
     np.testing.assert_array_equal(reached, np.array(expected) > 0)
+
+
+def test_foot_placement_A3_sends_the_stance_legs_u_cb_to_the_swing_legs_hip_muscles(params):
+    from scbw_supraspinal.cerebellum import CerebroCerebellarChannel
+
+    u_cb = np.array([[0.3, -0.7], [0.3, -0.7], [0.3, -0.7]])      # (n, legs): right, left
+    R_t = np.array([[1.0, 0.0], [1.0, 1.0], [0.0, 0.0]])         # right stance; double support; flight
+    off = CerebroCerebellarChannel(params)
+    assert off.foot_placement_gain == 0.0                         # the paper: Eq. 23 alone
+    g = 0.5
+    on = CerebroCerebellarChannel(params.with_values({"cerebrocerebellum.foot_placement_gain": g}, origin="test"))
+    added = on.descending(u_cb, R_t) - off.descending(u_cb, R_t)
+    expected = np.zeros((3, 2, 9))
+    expected[0, 1] = 0.3 * g * on.output_scale * on.W_foot_placement   # left swings: the right leg's u_cb
+    np.testing.assert_allclose(added, expected, atol=1e-15)
+    assert on.W_foot_placement[0] > 0 > on.W_foot_placement[1]        # IP excited, GM inhibited

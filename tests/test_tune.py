@@ -93,6 +93,18 @@ def test_hip_correlation_tells_walking_from_hopping():
     assert hip_correlation(np.zeros((10, 9))) == 0.0            # no motion, nothing to tell
 
 
+def test_perturbed_starts_change_one_hip_angle_each(normal_walking):
+    from scbw_bringup.tune import perturbed_starts
+
+    assert perturbed_starts(normal_walking, 0.0) == [normal_walking]
+    starts = perturbed_starts(normal_walking, 0.03)
+    r, l = normal_walking.initial_state.theta_right, normal_walking.initial_state.theta_left
+    assert len(starts) == 4 and starts[0] is normal_walking
+    for p, dr, dl in zip(starts[1:], [0.03, -0.03, 0.0], [0.0, 0.0, 0.03]):
+        np.testing.assert_allclose(p.initial_state.theta_right - r, [0.0, 0.0, dr], atol=1e-15)
+        np.testing.assert_allclose(p.initial_state.theta_left - l, [0.0, 0.0, dl], atol=1e-15)
+
+
 def test_one_generation_stays_in_bounds(tmp_path):
     scenario = tmp_path / "tune_small.toml"
     scenario.write_text(
@@ -100,7 +112,8 @@ def test_one_generation_stays_in_bounds(tmp_path):
         '[free]\n"muscles.Theta_eq[1]" = [-0.4, 0.0]\n"cerebrocerebellum.output_scale" = [1.0, 100.0]\n')
     out = tmp_path / "best.json"
     r = run_cli("tune", str(scenario), "--duration", "0.3", "--generations", "1", "--popsize", "4",
-                "--workers", "1", "--dt-halving", "--posture-weight", "10", "--timing-weight", "5", "--out", str(out),
+                "--workers", "1", "--dt-halving", "--posture-weight", "10", "--timing-weight", "5",
+                "--start-perturbation", "0.01", "--out", str(out),
                 cwd=ROOT)
     assert r.returncode == 0, r.stderr
     assert "Warning" not in r.stderr, r.stderr        # a range through or up to 0 is linear, and quiet
@@ -112,6 +125,10 @@ def test_one_generation_stays_in_bounds(tmp_path):
     assert set(best["summary"]["posture"]) == {"knee_excess_rad", "trunk_excess_rad", "ankle_at_limit"}
     assert best["summary"]["timing"]["strike_phase_error"] == 0.5      # 0.3 s: no strike after the first cycle
     assert len(best["history"]) == 1
+    starts = best["summary"]["perturbed_starts"]
+    assert len(starts) == 3 and all(x["fall_time_s"] is None for x in starts)     # 0.3 s: nobody falls
+    # the cost is the mean of the four starts' costs
+    assert best["cost"] == pytest.approx((sum(x["cost"] for x in starts) + best["summary"]["cost_nominal_start"]) / 4)
     bad = run_cli("tune", str(scenario), "--posture-weight", "-1", cwd=ROOT)
     assert bad.returncode == 2 and "--posture-weight" in bad.stderr and "Traceback" not in bad.stderr
     reset = tmp_path / "tune_reset.toml"

@@ -139,6 +139,9 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--timing-weight", type=non_negative_float, default=0.0,
                       help="weight of the timing term (heel strikes away from the end of the pattern "
                            "generator's FOW epoch, stance fraction away from the normative); 0 = off")
+    tune.add_argument("--start-perturbation", type=non_negative_float, default=0.0, metavar="RAD",
+                      help="also run every candidate from three starts with one hip angle changed by +-RAD; "
+                           "the mean cost of the four runs counts (a gait, not one lucky run); 0 = off")
     tune.add_argument("--out", type=output_file, default=Path("tune-best.json"))
 
     stab = sub.add_parser("stability", help="how a small perturbation of the walk grows per cycle (twin runs): "
@@ -242,7 +245,8 @@ def cmd_tune(args) -> int:
     from .tune import tune
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,
                 args.target_speed, args.out, workers=args.workers,
-                dt_halving=args.dt_halving, posture_weight=args.posture_weight, timing_weight=args.timing_weight)
+                dt_halving=args.dt_halving, posture_weight=args.posture_weight, timing_weight=args.timing_weight,
+                start_perturbation=args.start_perturbation)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

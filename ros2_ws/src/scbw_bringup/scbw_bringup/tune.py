@@ -144,32 +144,60 @@ def evaluate(params: Params, duration: float, target_speed: float,
     return cost, s
 
 
+def perturbed_starts(params: Params, delta: float) -> list[Params]:
+    """The starts a candidate is run from: Appendix C's initial state and, for delta > 0 (rad),
+    three more with one hip angle changed: the right hip by +delta and by -delta, the left by +delta."""
+    if delta <= 0.0:
+        return [params]
+    r, l = params.initial_state.theta_right, params.initial_state.theta_left
+    changes = [{"initial_state.theta_right[2]": float(r[2] + delta)}, {"initial_state.theta_right[2]": float(r[2] - delta)},
+               {"initial_state.theta_left[2]": float(l[2] + delta)}]
+    return [params] + [params.with_values(c, origin=f"tuning candidate from a start with a hip angle changed by "
+                                                    f"{delta} rad") for c in changes]
+
+
 def evaluate_robust(params: Params, duration: float, target_speed: float, dt_halving: bool,
-                    posture_weight: float = 0.0, timing_weight: float = 0.0) -> tuple[float, dict]:
-    """evaluate(); with dt_halving, also at half the physics step, and the worse of the two
-    counts (a gait that only exists at one step size is a numerical accident, not a gait:
-    acceptance test 4 of the walking issue)."""
-    cost, s = evaluate(params, duration, target_speed, posture_weight, timing_weight)
-    if not dt_halving or cost >= DIVERGED_COST:
-        return cost, s
-    half = params.with_values({"simulation.dt": params.simulation.dt / 2.0}, origin="tuning candidate at dt/2")
-    cost2, s2 = evaluate(half, duration, target_speed, posture_weight, timing_weight)
-    s = dict(s, dt_half=s2)
-    return max(cost, cost2), s
+                    posture_weight: float = 0.0, timing_weight: float = 0.0,
+                    start_perturbation: float = 0.0) -> tuple[float, dict]:
+    """evaluate(), made to count what a gait is rather than what one run happened to do.
+
+    With dt_halving, also at half the physics step, and the worse of the two counts (a gait that
+    only exists at one step size is a numerical accident, not a gait: acceptance test 4 of the
+    walking issue). With start_perturbation delta > 0, also from the three starts of
+    perturbed_starts, and the mean cost of the four runs counts: an unstable gait can be fitted
+    to walk long from one start (a 1e-4-rad change of a hip angle halves the default's walk,
+    docs/MODEL.md), so the mean rewards gaits that walk from every start. The summary is the
+    one of Appendix C's start, with its cost ("cost_nominal_start") and "perturbed_starts": the
+    other starts' costs and fall times."""
+    runs = []
+    for p in perturbed_starts(params, start_perturbation):
+        cost, s = evaluate(p, duration, target_speed, posture_weight, timing_weight)
+        if dt_halving and cost < DIVERGED_COST:
+            half = p.with_values({"simulation.dt": p.simulation.dt / 2.0}, origin="tuning candidate at dt/2")
+            cost2, s2 = evaluate(half, duration, target_speed, posture_weight, timing_weight)
+            s = dict(s, dt_half=s2)
+            cost = max(cost, cost2)
+        runs.append((cost, s))
+    cost, s = runs[0]
+    if len(runs) > 1:
+        s = dict(s, cost_nominal_start=cost,
+                 perturbed_starts=[{"cost": c, "fall_time_s": x["fall_time_s"]} for c, x in runs[1:]])
+        cost = sum(c for c, _ in runs) / len(runs)
+    return cost, s
 
 
 def _worker(args):
-    params, changes, duration, target, dt_halving, posture_weight, timing_weight = args
+    params, changes, duration, target, dt_halving, posture_weight, timing_weight, start_perturbation = args
     try:
         return evaluate_robust(params.with_values(changes, origin="tuning candidate"), duration, target, dt_halving,
-                               posture_weight, timing_weight)
+                               posture_weight, timing_weight, start_perturbation)
     except Exception as exc:  # a candidate that breaks the simulation is simply a bad candidate
         return 1e6, {"error": repr(exc)}
 
 
 def tune(params: Params, duration: float, generations: int, popsize: int, sigma0: float, seed: int,
          target_speed: float, out: Path, workers: int = 2, dt_halving: bool = False, posture_weight: float = 0.0,
-         timing_weight: float = 0.0, log=print) -> dict:
+         timing_weight: float = 0.0, start_perturbation: float = 0.0, log=print) -> dict:
     import cma
 
     names = list(params.free)
@@ -194,8 +222,8 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
         for gen in range(generations):
             zs = es.ask()
             cands = [dict(zip(names, to_x(z).tolist())) for z in zs]
-            results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, posture_weight, timing_weight)
-                                         for c in cands])
+            results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, posture_weight, timing_weight,
+                                          start_perturbation) for c in cands])
             costs = [r[0] for r in results]
             es.tell(zs, costs)
             i = int(np.argmin(costs))

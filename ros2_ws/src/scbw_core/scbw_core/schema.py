@@ -205,6 +205,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "p": vec(3, "m/rad", -5.0, 5.0),
         "W_C": vec(9, "", -100.0, 100.0),
         "output_scale": num("", 0.0, 1e4),
+        "foot_placement_gain": num("", -100.0, 100.0),
+        "W_foot_placement": vec(9, "", -10.0, 10.0),
     },
     "vestibulospinal": {
         "k_p": num("", 0.0),

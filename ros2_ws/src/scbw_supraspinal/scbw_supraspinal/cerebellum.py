@@ -34,6 +34,8 @@ class CerebroCerebellarChannel:
         self.p = c.p.copy()
         self.W_C = c.W_C.copy()
         self.output_scale = c.output_scale
+        self.foot_placement_gain = c.foot_placement_gain
+        self.W_foot_placement = c.W_foot_placement.copy()
         dt = params.simulation.dt
         self.decay = math.exp(-self.i_r * dt)
         self.gain = (1.0 - self.decay) / self.i_r if self.i_r > 0 else dt
@@ -50,5 +52,12 @@ class CerebroCerebellarChannel:
         return self.g_k * x_cb + self.g_b * x_cb_dot         # Eq. 21
 
     def descending(self, u_cb: np.ndarray, R_t: np.ndarray) -> np.ndarray:
-        """u_d = R_t W_C u_cb (Eq. 23), times output_scale (choice C19): (n, legs, 9)."""
-        return (R_t * u_cb)[..., None] * (self.output_scale * self.W_C)
+        """u_d = R_t W_C u_cb (Eq. 23), times output_scale (choice C19): (n, legs, 9).
+
+        With addition A3 (foot_placement_gain != 0), a leg in swing while the other stands
+        also gets the stance leg's u_cb through W_foot_placement."""
+        u_d = (R_t * u_cb)[..., None] * (self.output_scale * self.W_C)
+        if self.foot_placement_gain != 0.0:
+            swing = (1.0 - R_t) * R_t[:, ::-1] * u_cb[:, ::-1]
+            u_d = u_d + swing[..., None] * (self.output_scale * self.foot_placement_gain * self.W_foot_placement)
+        return u_d

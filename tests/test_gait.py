@@ -1,9 +1,9 @@
 """The gait of normal walking has the features of the paper's Section 3.1, on a fresh run.
 
-The acceptance numbers are asserted as the walking issue states them. The fitted gait does
-not meet them yet (it falls after a few seconds; docs/MODEL.md, Findings): those
-tests are marked xfail(strict=True), so they still run, still report, and fail the suite
-the day they start passing, which is when the marker must go."""
+The acceptance numbers are asserted as the walking issue states them. The fitted gait walks
+30 s, at dt and dt/2, but too fast and without some of the paper's features (docs/MODEL.md,
+Findings): the tests it does not pass yet are marked xfail(strict=True), so they still run,
+still report, and fail the suite the day they start passing, which is when the marker must go."""
 from __future__ import annotations
 
 import numpy as np
@@ -15,7 +15,7 @@ from scbw_bringup.run import summary_of
 from scbw_body.kinematics import leg_angles
 
 SECONDS = 15.0
-NOT_YET = pytest.mark.xfail(strict=True, reason="the fitted gait falls after a few seconds; acceptance not met yet")
+NOT_YET = pytest.mark.xfail(strict=True, reason="the fitted gait does not have this yet (docs/MODEL.md, Findings)")
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +41,6 @@ def walk(normal_walking):
                 Fx=(fx[:, 0] + fx[:, 1]) / weight, strides=strides[-3:])
 
 
-@NOT_YET
 def test_it_walks_without_falling(walk):
     s = walk["summary"]
     assert not s["fell"], s
@@ -84,9 +83,6 @@ def test_horizontal_ground_reaction_brakes_then_propels(walk):
         assert fx[int(0.65 * n):].mean() > 0.02                        # propulsion
 
 
-# The crouched fit (normal_walking_crouched) has this valley; the upright default plantarflexes
-# most at the end of swing instead (docs/MODEL.md, Findings).
-@NOT_YET
 def test_ankle_push_off_valley(walk):
     for a0, off, a1 in walk["strides"]:
         ankle = walk["theta"][a0:a1, 0, 0]
@@ -123,19 +119,20 @@ def test_thirty_seconds_of_normal_walking_meet_the_acceptance_numbers(normal_wal
 
 
 def test_the_integration_converges_with_the_step(normal_walking):
-    """Numerical soundness over the first second (before the fitted gait's instability
-    amplifies differences, see MODEL.md): halving dt moves the hip by less than 1 mm."""
+    """Numerical soundness over the first second: halving dt moves the hip by less than 2 mm,
+    and halving it again by less than half as much (the integration converges; what is left
+    at dt comes mostly from the ground contacts' onsets, which move by up to a step)."""
     hips = {}
-    for dt in (0.0005, 0.00025):
+    for dt in (0.0005, 0.00025, 0.000125):
         sim = Simulation(normal_walking.with_values({"simulation.dt": dt}), keep_muscles=False)
         sim.run(1.0)
         q = sim.rec.arrays()["q"]
         hips[dt] = q[[int(round(t / dt)) for t in (0.25, 0.5, 0.75, 0.999)], :2]
         sim.close()
-    assert np.max(np.abs(hips[0.0005] - hips[0.00025])) < 1e-3
+    first, second = np.max(np.abs(hips[0.0005] - hips[0.00025])), np.max(np.abs(hips[0.00025] - hips[0.000125]))
+    assert first < 2e-3 and second < 0.5 * first, (first, second)
 
 
-@NOT_YET
 def test_halving_the_step_keeps_the_gait_and_its_speed(normal_walking):
     """Walking issue, acceptance 4: mean speed within 3 % and the gait kept at dt / 2."""
     out = {}

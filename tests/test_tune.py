@@ -136,3 +136,16 @@ def test_one_generation_stays_in_bounds(tmp_path):
     bad = run_cli("tune", str(reset), "--timing-weight", "1", "--generations", "1", cwd=ROOT)
     assert bad.returncode == 2 and "--timing-weight" in bad.stderr and "phase reset" in bad.stderr, bad.stderr
     assert "Traceback" not in bad.stderr
+
+
+def test_the_speed_weight_prices_each_m_per_s_away_from_the_target(normal_walking):
+    from scbw_bringup.tune import evaluate
+
+    c10, s = evaluate(normal_walking, 0.3, 1.2)                 # 0.3 s: no fall, so the speed term counts
+    c0, _ = evaluate(normal_walking, 0.3, 1.2, speed_weight=0.0)
+    c100, _ = evaluate(normal_walking, 0.3, 1.2, speed_weight=100.0)
+    assert not s["fell"]
+    gap = abs(s["mean_speed_mps"] - 1.2)
+    assert c10 - c0 == pytest.approx(10.0 * gap) and c100 - c0 == pytest.approx(100.0 * gap) and gap > 0
+    bad = run_cli("tune", "normal_walking", "--speed-weight", "-1", cwd=ROOT)
+    assert bad.returncode == 2 and "--speed-weight" in bad.stderr and "Traceback" not in bad.stderr

@@ -130,6 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--sigma", type=positive_float, default=0.25, help="initial step, fraction of each range")
     tune.add_argument("--seed", type=positive_int, default=1)
     tune.add_argument("--target-speed", type=positive_float, default=1.2, help="m/s")
+    tune.add_argument("--speed-weight", type=non_negative_float, default=10.0,
+                      help="cost per m/s of mean speed away from the target, for a run that does not fall (default 10)")
     tune.add_argument("--workers", type=positive_int, default=2)
     tune.add_argument("--dt-halving", action="store_true",
                       help="also run every candidate at half the physics step; the worse run counts")
@@ -246,7 +248,7 @@ def cmd_tune(args) -> int:
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,
                 args.target_speed, args.out, workers=args.workers,
                 dt_halving=args.dt_halving, posture_weight=args.posture_weight, timing_weight=args.timing_weight,
-                start_perturbation=args.start_perturbation)
+                start_perturbation=args.start_perturbation, speed_weight=args.speed_weight)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 
@@ -270,8 +272,11 @@ def cmd_stability(args) -> int:
     for k, d in enumerate(r["deviation"]):
         print(f"  cycle {args.at_cycle + 1 + k:3d}: deviation {d:.3e}")
     m = r["multiplier"]
+    bounded = m is not None and m > 1 and all(f is None for f in r["fall_s"])
     print("  growth per cycle: " + ("n/a (fewer than two cycles before a fall)" if m is None else
-                                    f"{m:.2f} ({'unstable' if m > 1 else 'stable'} limit cycle)"))
+                                    f"{m:.2f} ({'unstable' if m > 1 else 'stable'} limit cycle"
+                                    + ("; neither run fell: see whether the deviation stops growing" if bounded else "")
+                                    + ")"))
     if args.json:
         args.json.write_text(json.dumps(r, indent=2))
     return 0

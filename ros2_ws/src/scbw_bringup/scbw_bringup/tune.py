@@ -91,7 +91,7 @@ def hip_correlation(q: np.ndarray) -> float:
 
 
 def evaluate(params: Params, duration: float, target_speed: float,
-             posture_weight: float = 0.0, timing_weight: float = 0.0) -> tuple[float, dict]:
+             posture_weight: float = 0.0, timing_weight: float = 0.0, speed_weight: float = 10.0) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -99,7 +99,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
            that follows one of the same foot (a walk, not hopping) + 10 x (1 + the correlation of the
            two hip angles: legs in antiphase) + 5 x each heel strike
            fewer than the pattern generator's two per cycle, less two, over the time walked
-         + for a run that does not fall: 10 x |mean speed - target| (m/s) + the limit-cycle RMS
+         + for a run that does not fall: speed_weight x |mean speed - target| (m/s) + the limit-cycle RMS
            (deg, capped at 30) + 10 x the stride period's relative mismatch with 1/f_PG
            (the gait should be entrained by the pattern generator) + 10 if strikes do not alternate
          + posture_weight x (knee_excess + trunk_excess (rad) + ankle_at_limit) of posture_terms
@@ -134,7 +134,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
     if timing_weight:
         cost += timing_weight * sum(s["timing"].values())
     if not s["fell"]:
-        cost += 10.0 * abs(s["mean_speed_mps"] - target_speed)
+        cost += speed_weight * abs(s["mean_speed_mps"] - target_speed)
         rms = s["limit_cycle_rms_deg"]
         cost += 30.0 if rms is None else min(rms, 30.0)
         period = s["stride_period_s"]
@@ -158,7 +158,7 @@ def perturbed_starts(params: Params, delta: float) -> list[Params]:
 
 def evaluate_robust(params: Params, duration: float, target_speed: float, dt_halving: bool,
                     posture_weight: float = 0.0, timing_weight: float = 0.0,
-                    start_perturbation: float = 0.0) -> tuple[float, dict]:
+                    start_perturbation: float = 0.0, speed_weight: float = 10.0) -> tuple[float, dict]:
     """evaluate(), made to count what a gait is rather than what one run happened to do.
 
     With dt_halving, also at half the physics step, and the worse of the two counts (a gait that
@@ -171,10 +171,10 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     other starts' costs and fall times."""
     runs = []
     for p in perturbed_starts(params, start_perturbation):
-        cost, s = evaluate(p, duration, target_speed, posture_weight, timing_weight)
+        cost, s = evaluate(p, duration, target_speed, posture_weight, timing_weight, speed_weight)
         if dt_halving and cost < DIVERGED_COST:
             half = p.with_values({"simulation.dt": p.simulation.dt / 2.0}, origin="tuning candidate at dt/2")
-            cost2, s2 = evaluate(half, duration, target_speed, posture_weight, timing_weight)
+            cost2, s2 = evaluate(half, duration, target_speed, posture_weight, timing_weight, speed_weight)
             s = dict(s, dt_half=s2)
             cost = max(cost, cost2)
         runs.append((cost, s))
@@ -187,17 +187,17 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
 
 
 def _worker(args):
-    params, changes, duration, target, dt_halving, posture_weight, timing_weight, start_perturbation = args
+    params, changes, duration, target, dt_halving, posture_weight, timing_weight, start_perturbation, speed_weight = args
     try:
         return evaluate_robust(params.with_values(changes, origin="tuning candidate"), duration, target, dt_halving,
-                               posture_weight, timing_weight, start_perturbation)
+                               posture_weight, timing_weight, start_perturbation, speed_weight)
     except Exception as exc:  # a candidate that breaks the simulation is simply a bad candidate
         return 1e6, {"error": repr(exc)}
 
 
 def tune(params: Params, duration: float, generations: int, popsize: int, sigma0: float, seed: int,
          target_speed: float, out: Path, workers: int = 2, dt_halving: bool = False, posture_weight: float = 0.0,
-         timing_weight: float = 0.0, start_perturbation: float = 0.0, log=print) -> dict:
+         timing_weight: float = 0.0, start_perturbation: float = 0.0, speed_weight: float = 10.0, log=print) -> dict:
     import cma
 
     names = list(params.free)
@@ -223,7 +223,7 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
             zs = es.ask()
             cands = [dict(zip(names, to_x(z).tolist())) for z in zs]
             results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, posture_weight, timing_weight,
-                                          start_perturbation) for c in cands])
+                                          start_perturbation, speed_weight) for c in cands])
             costs = [r[0] for r in results]
             es.tell(zs, costs)
             i = int(np.argmin(costs))

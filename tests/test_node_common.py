@@ -21,7 +21,7 @@ from scbw_core.topics import TOPICS  # noqa: E402
 @pytest.fixture()
 def ros():
     old = os.environ.get("ROS_DOMAIN_ID")
-    os.environ["ROS_DOMAIN_ID"] = str(random.randint(100, 160))
+    os.environ["ROS_DOMAIN_ID"] = str(random.randint(20, 99))
     rclpy.init()
     yield
     rclpy.shutdown()
@@ -96,3 +96,14 @@ def test_the_recordings_qos_metadata_is_the_qos_the_topic_is_published_with(topi
                                         ReliabilityPolicy.BEST_EFFORT: "best_effort"}[q.reliability],
                         "durability": {DurabilityPolicy.VOLATILE: "volatile",
                                        DurabilityPolicy.TRANSIENT_LOCAL: "transient_local"}[q.durability]}
+
+
+@pytest.mark.parametrize("topic", [t.name for t in TOPICS])
+def test_the_recorders_subscription_matches_the_publisher_and_keeps_everything_it_can(topic):
+    pub, sub = NC.qos_for(topic), NC.subscription_qos(topic)
+    # DDS matching: a reliable reader needs a reliable writer; a transient-local reader a transient-local writer
+    assert not (sub.reliability == ReliabilityPolicy.RELIABLE and pub.reliability == ReliabilityPolicy.BEST_EFFORT)
+    assert not (sub.durability == DurabilityPolicy.TRANSIENT_LOCAL and pub.durability == DurabilityPolicy.VOLATILE)
+    # what the writer delivers reliably the recorder keeps: every message
+    if pub.reliability == ReliabilityPolicy.RELIABLE and topic != "/scbw/initial_state":
+        assert sub.reliability == ReliabilityPolicy.RELIABLE and sub.history == HistoryPolicy.KEEP_ALL

@@ -120,3 +120,14 @@ def test_stability_rejects_bad_command_line_values(args, fragment):
     proc = run_cli("stability", "normal_walking", *args, timeout=120)
     assert_clean_failure(proc, fragment)
     assert proc.returncode == 2
+
+
+def test_every_shipped_scenario_and_tuning_file_loads():
+    from conftest import ROOT
+
+    files = sorted((ROOT / "scenarios").rglob("*.toml"))
+    assert any(f.parent.name == "tuning" for f in files)
+    for f in files:
+        p = load_scenario(str(f))
+        if f.name.startswith("tune_") or f.parent.name == "tuning":
+            assert p.free, f                  # a tuning file says what it tunes

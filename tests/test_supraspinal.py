@@ -57,9 +57,11 @@ def test_foot_placement_A3_sends_the_stance_legs_u_cb_to_the_swing_legs_hip_musc
     off = CerebroCerebellarChannel(params)
     assert off.foot_placement_gain == 0.0                         # the paper: Eq. 23 alone
     g = 0.5
-    on = CerebroCerebellarChannel(params.with_values({"cerebrocerebellum.foot_placement_gain": g}, origin="test"))
+    on = CerebroCerebellarChannel(params.with_values({"cerebrocerebellum.foot_placement_gain": g,
+                                                      "cerebrocerebellum.output_scale": 2.5}, origin="test"))
+    off = CerebroCerebellarChannel(params.with_values({"cerebrocerebellum.output_scale": 2.5}, origin="test"))
     added = on.descending(u_cb, R_t) - off.descending(u_cb, R_t)
     expected = np.zeros((3, 2, 9))
-    expected[0, 1] = 0.3 * g * on.output_scale * on.W_foot_placement   # left swings: the right leg's u_cb
+    expected[0, 1] = 0.3 * g * 2.5 * on.W_foot_placement               # left swings: the right leg's u_cb (C19 scale 2.5)
     np.testing.assert_allclose(added, expected, atol=1e-15)
     assert on.W_foot_placement[0] > 0 > on.W_foot_placement[1]        # IP excited, GM inhibited

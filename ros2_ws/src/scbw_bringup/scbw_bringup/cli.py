@@ -142,7 +142,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="weight of the timing term (heel strikes away from the end of the pattern "
                            "generator's FOW epoch, stance fraction away from the normative); 0 = off")
     tune.add_argument("--start-perturbation", type=non_negative_float, default=0.0, metavar="RAD",
-                      help="also run every candidate from three starts with one hip angle changed by +-RAD; "
+                      help="also run every candidate from three starts with one hip angle changed (right hip +RAD "
+                           "and -RAD, left hip +RAD); "
                            "the mean cost of the four runs counts (a gait, not one lucky run); 0 = off")
     tune.add_argument("--out", type=output_file, default=Path("tune-best.json"))
 

@@ -14,8 +14,8 @@ import time
 from scbw_core import cdr
 from scbw_core import messages as M
 from scbw_core.delay_line import window_steps
-from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_CLOCK, QOS_LATCHED, QOS_STREAM, ScbwNode,
-                                   load_or_exit, node_arguments, run_and_linger, run_node, spin_until)
+from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, ScbwNode, load_or_exit, node_arguments, run_and_linger,
+                                   run_node, spin_until)
 
 from .body_model import BodyModel, end_message, warm_up
 
@@ -38,11 +38,11 @@ class BodyNode(ScbwNode):
         self.model = BodyModel(params)
         self.commands: dict[int, bytes] = {}
         self.muscle_batches, self.clock_batches = M.Batcher(), M.Batcher()
-        self.initial_pub = self.create_publisher(BodyState, "/scbw/initial_state", QOS_LATCHED)
-        self.state_pub = self.create_publisher(BodyState, "/scbw/body_state", QOS_STREAM)
-        self.muscle_pub = self.create_publisher(MuscleState, "/scbw/muscle_state", QOS_STREAM)
-        self.clock_pub = self.create_publisher(Clock, "/clock", QOS_CLOCK)
-        u_alpha = self.create_subscription(MuscleCommand, "/scbw/u_alpha", self._on_u_alpha, QOS_STREAM, raw=True)
+        self.initial_pub = self.create_publisher(BodyState, "/scbw/initial_state")     # QoS: node_common.qos_for
+        self.state_pub = self.create_publisher(BodyState, "/scbw/body_state")
+        self.muscle_pub = self.create_publisher(MuscleState, "/scbw/muscle_state")
+        self.clock_pub = self.create_publisher(Clock, "/clock")
+        u_alpha = self.create_subscription(MuscleCommand, "/scbw/u_alpha", self._on_u_alpha, raw=True)
         self.ready_pubs = {self.state_pub: 2 + with_recorder, self.muscle_pub: int(with_recorder),
                            self.clock_pub: int(with_recorder)}
         self.ready_subs = {u_alpha: 1}

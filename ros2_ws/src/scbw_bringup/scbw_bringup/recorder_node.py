@@ -13,7 +13,7 @@ import sys
 import time
 
 from scbw_core.node_common import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, Interrupted, PeerGone, ScbwNode, load_or_exit,
-                                   node_arguments, run_node, subscription_qos)
+                                   node_arguments, run_node)
 from scbw_core.recording import McapRecorder
 from scbw_core.topics import TOPICS
 
@@ -40,7 +40,7 @@ class RecorderNode(ScbwNode):
                                    "source_files": list(params.source_files), "params": params.as_dict()})
         for t in TOPICS:
             sub = self.create_subscription(msg_class(t.type), t.name, lambda data, topic=t.name: self._on(topic, data),
-                                           subscription_qos(t.name), raw=True)
+                                           raw=True)              # QoS: node_common.subscription_qos
             if t.windowed:                      # the stream topics must reach the file from the start
                 self.ready_subs[sub] = 1
 

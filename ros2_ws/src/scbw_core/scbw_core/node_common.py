@@ -56,8 +56,8 @@ def qos_for(topic: str) -> QoSProfile:
 
 
 def subscription_qos(topic: str) -> QoSProfile:
-    """The QoS a reader that wants every message of a graph topic (the recorder) subscribes with:
-    reliable and keep all, except the latched initial state and the best-effort heartbeats."""
+    """The QoS the graph's nodes and its recorder read a topic with: reliable and keep all
+    (every message), except the latched initial state and the best-effort heartbeats."""
     return {"/scbw/initial_state": QOS_LATCHED, "/scbw/heartbeat": QOS_HEARTBEAT}.get(topic, QOS_STREAM)
 
 HEARTBEAT_PERIOD_S = 0.25       # wall clock
@@ -97,19 +97,24 @@ class PeerGone(RuntimeError):
 class ScbwNode(Node):
     """A node with a status publisher, a heartbeat and a watch on the peers it needs.
 
-    Its publishers and subscriptions carry no default QoS-event handlers: each one is an
+    Its publishers and subscriptions take their QoS from the graph's one table (qos_for,
+    subscription_qos), and carry no default QoS-event handlers: each one is an
     entity rclpy's executor rebuilds into its wait set at every spin; without them the graph
     ran 3.9 instead of 3.0 times real time here."""
 
-    def create_publisher(self, *args, **kwargs):
+    def create_publisher(self, msg_type, topic: str, qos_profile=None, **kwargs):
+        """A publisher with the QoS of the graph's table (qos_for) unless one is given."""
         from rclpy.event_handler import PublisherEventCallbacks
         kwargs.setdefault("event_callbacks", PublisherEventCallbacks(use_default_callbacks=False))
-        return super().create_publisher(*args, **kwargs)
+        return super().create_publisher(msg_type, topic, qos_for(topic) if qos_profile is None else qos_profile,
+                                        **kwargs)
 
-    def create_subscription(self, *args, **kwargs):
+    def create_subscription(self, msg_type, topic: str, callback, qos_profile=None, **kwargs):
+        """A subscription with the QoS of the graph's table (subscription_qos) unless one is given."""
         from rclpy.event_handler import SubscriptionEventCallbacks
         kwargs.setdefault("event_callbacks", SubscriptionEventCallbacks(use_default_callbacks=False))
-        return super().create_subscription(*args, **kwargs)
+        return super().create_subscription(msg_type, topic, callback,
+                                           subscription_qos(topic) if qos_profile is None else qos_profile, **kwargs)
 
     def __init__(self, name: str, peers: list[str]):
         super().__init__(name)
@@ -121,10 +126,10 @@ class ScbwNode(Node):
         self.final_status = None            # the body's last word, when it comes
         self.step = 0                       # the simulation step this node has reached
         self.dt_ns = 500_000
-        self.status_pub = self.create_publisher(RunStatus, "/scbw/status", QOS_STATUS)
-        self.heartbeat_pub = self.create_publisher(RunStatus, "/scbw/heartbeat", QOS_HEARTBEAT)
-        self.create_subscription(RunStatus, "/scbw/heartbeat", self._on_heartbeat, QOS_HEARTBEAT)
-        self.create_subscription(RunStatus, "/scbw/status", self._on_status, QOS_STREAM)
+        self.status_pub = self.create_publisher(RunStatus, "/scbw/status")
+        self.heartbeat_pub = self.create_publisher(RunStatus, "/scbw/heartbeat")
+        self.create_subscription(RunStatus, "/scbw/heartbeat", self._on_heartbeat)
+        self.create_subscription(RunStatus, "/scbw/status", self._on_status)
         self.create_timer(HEARTBEAT_PERIOD_S, self._beat)
         self.started = time.monotonic()
         self.peer_state: dict[str, int] = {}

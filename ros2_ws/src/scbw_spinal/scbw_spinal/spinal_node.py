@@ -15,7 +15,7 @@ import sys
 from scbw_core import cdr
 from scbw_core import messages as M
 from scbw_core.delay_line import window_steps
-from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, ScbwNode, run_and_linger,
+from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, ScbwNode, run_and_linger,
                                    load_or_exit, node_arguments, run_node, spin_until)
 
 from .pulse_message import from_message
@@ -38,12 +38,12 @@ class SpinalNode(ScbwNode):
         self.descending: dict[int, bytes] = {}
         self.next_window = 0                         # first step of the next u_alpha window
         self.batches = M.Batcher()
-        self.u_alpha_pub = self.create_publisher(MuscleCommand, "/scbw/u_alpha", QOS_STREAM)
-        self.spinal_pub = self.create_publisher(SpinalState, "/scbw/spinal_state", QOS_STREAM)
-        subs = [self.create_subscription(BodyState, "/scbw/initial_state", self._on_initial, QOS_LATCHED, raw=True),
-                self.create_subscription(BodyState, "/scbw/body_state", self._on_state, QOS_STREAM, raw=True),
-                self.create_subscription(MuscleCommand, "/scbw/u_desc", self._on_desc, QOS_STREAM, raw=True)]
-        self.create_subscription(VoluntaryPulse, "/scbw/voluntary_pulse", self._on_pulse, QOS_STREAM)
+        self.u_alpha_pub = self.create_publisher(MuscleCommand, "/scbw/u_alpha")       # QoS: node_common.qos_for
+        self.spinal_pub = self.create_publisher(SpinalState, "/scbw/spinal_state")
+        subs = [self.create_subscription(BodyState, "/scbw/initial_state", self._on_initial, raw=True),
+                self.create_subscription(BodyState, "/scbw/body_state", self._on_state, raw=True),
+                self.create_subscription(MuscleCommand, "/scbw/u_desc", self._on_desc, raw=True)]
+        self.create_subscription(VoluntaryPulse, "/scbw/voluntary_pulse", self._on_pulse)
         self.ready_pubs = {self.u_alpha_pub: 1 + with_recorder, self.spinal_pub: int(with_recorder)}
         self.ready_subs = {s: 1 for s in subs}
         warm_up(params)                 # compiled before this node first answers its peers

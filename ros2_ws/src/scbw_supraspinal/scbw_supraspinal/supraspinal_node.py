@@ -13,7 +13,7 @@ import sys
 from scbw_core import cdr
 from scbw_core import messages as M
 from scbw_core.delay_line import window_steps
-from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, QOS_LATCHED, QOS_STREAM, ScbwNode, run_and_linger,
+from scbw_core.node_common import (EXIT_FAILED, EXIT_OK, ScbwNode, run_and_linger,
                                    load_or_exit, node_arguments, run_node, spin_until)
 
 from .supraspinal import Supraspinal, warm_up
@@ -32,9 +32,9 @@ class SupraspinalNode(ScbwNode):
         self.supra: Supraspinal | None = None
         self.states: dict[int, bytes] = {}
         self.next_window = 0
-        self.desc_pub = self.create_publisher(MuscleCommand, "/scbw/u_desc", QOS_STREAM)
-        subs = [self.create_subscription(BodyState, "/scbw/initial_state", self._on_initial, QOS_LATCHED, raw=True),
-                self.create_subscription(BodyState, "/scbw/body_state", self._on_state, QOS_STREAM, raw=True)]
+        self.desc_pub = self.create_publisher(MuscleCommand, "/scbw/u_desc")           # QoS: node_common.qos_for
+        subs = [self.create_subscription(BodyState, "/scbw/initial_state", self._on_initial, raw=True),
+                self.create_subscription(BodyState, "/scbw/body_state", self._on_state, raw=True)]
         self.ready_pubs = {self.desc_pub: 1 + with_recorder}
         self.ready_subs = {s: 1 for s in subs}
         warm_up(params)                 # compiled before this node first answers its peers

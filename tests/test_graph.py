@@ -273,3 +273,62 @@ def test_faults_end_the_run_cleanly_with_a_valid_recording(tmp_path, how):
     assert len(ws) * 30 * 0.0005 >= 2.0
     statuses = [t for t, _, _ in messages if t == "/scbw/status"]
     assert statuses
+
+
+# --- shutdown: a node that hangs in its teardown after a complete run (seen once in CI) -------
+
+STUBBORN = "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); print('up', flush=True); time.sleep(60)"
+POLITE = "import time; print('up', flush=True); time.sleep(60)"          # ends on SIGINT
+
+
+def test_stopping_the_graph_interrupts_then_kills_a_node_that_does_not_exit_and_reaps_every_one(monkeypatch):
+    from scbw_bringup import graph
+
+    monkeypatch.setattr(graph, "SHUTDOWN_GRACE_S", 0.5)
+    procs = {"done": subprocess.Popen([sys.executable, "-c", "pass"]),
+             "polite": subprocess.Popen([sys.executable, "-c", POLITE], stdout=subprocess.PIPE),
+             "stubborn": subprocess.Popen([sys.executable, "-c", STUBBORN], stdout=subprocess.PIPE)}
+    for name in ("polite", "stubborn"):
+        assert procs[name].stdout.readline().strip() == b"up"         # its SIGINT handling is in place
+    t0 = time.monotonic()
+    stuck = graph._stop(procs)
+    assert stuck == ["polite", "stubborn"]
+    assert procs["done"].returncode == 0
+    assert procs["polite"].returncode not in (None, 0)                # interrupted
+    assert procs["stubborn"].returncode == -signal.SIGKILL            # killed, and reaped: a code, not None
+    assert time.monotonic() - t0 < 0.5 + 3.0 + 2.0
+
+
+def test_a_node_stopped_after_a_complete_run_is_reported_and_does_not_fail_it(capsys):
+    from scbw_bringup.graph import verdict
+    from scbw_core.node_common import EXIT_FAILED, EXIT_OK
+
+    codes = {"scbw_recorder": 0, "scbw_supraspinal": 0, "scbw_spinal": -9, "scbw_body": 0}
+    assert verdict(codes, ["scbw_spinal"], body_done=True) == EXIT_OK
+    assert "scbw_spinal did not exit within" in capsys.readouterr().err
+    # not a complete run (the body failed, or the recording is cut): the run fails
+    assert verdict(codes, ["scbw_spinal"], body_done=False) == EXIT_FAILED
+    assert "the run failed" in capsys.readouterr().err
+    # a node that ended with an error by itself fails the run, complete or not
+    assert verdict(dict(codes, scbw_spinal=1), [], body_done=True) == EXIT_FAILED
+    assert verdict(dict(codes, scbw_spinal=1, scbw_supraspinal=-9), ["scbw_supraspinal"], body_done=True) == EXIT_FAILED
+
+
+HANGING_TEARDOWN = """
+import sys, time
+from scbw_core import node_common
+node_common.TEARDOWN_TRACE_S = 0.3
+
+class Slow(node_common.ScbwNode):
+    def destroy_node(self):
+        time.sleep(1.0)                     # a teardown that hangs for a while
+        return super().destroy_node()
+
+sys.exit(node_common.run_node(lambda: Slow("scbw_teardown_probe", []), lambda node, ex: 0))
+"""
+
+
+def test_a_node_whose_teardown_hangs_prints_where():
+    r = subprocess.run([sys.executable, "-c", HANGING_TEARDOWN], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "most recent call first" in r.stderr and "destroy_node" in r.stderr

@@ -45,6 +45,7 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
     env = graph_environment()
     procs: dict[str, subprocess.Popen] = {}
     interrupted = False
+    stuck: list[str] = []
 
     def on_sigint(*_):
         nonlocal interrupted
@@ -61,18 +62,23 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         if progress:
             print(f"scbw: {params.scenario_name}, {duration:g} s simulated, graph of {len(NODES)} processes, "
                   f"recording to {out}", file=sys.stderr)
-        body = procs["scbw_body"]
+        body, recorder = procs["scbw_body"], procs["scbw_recorder"]
         failed: str | None = None
+        recorder_done: float | None = None        # when the recorder ended well (after the body's last word)
         while body.poll() is None and not interrupted:
             for name, p in procs.items():
                 if p.poll() is not None and p.returncode not in (EXIT_OK,) and failed is None:
                     failed = name                       # the first node to end abnormally
-            if failed and time.perf_counter() - t0 > 0:
+            if failed:
                 # the others notice a dead node within 2 s (heartbeats); give them that long
                 deadline = time.monotonic() + 3.0
                 while body.poll() is None and time.monotonic() < deadline:
                     time.sleep(0.05)
                 break
+            if recorder_done is None and recorder.poll() == EXIT_OK:
+                recorder_done = time.monotonic()
+            if recorder_done is not None and time.monotonic() - recorder_done > SHUTDOWN_GRACE_S:
+                break                                   # the body has said its last word but does not exit
             time.sleep(0.05)
         wall = time.perf_counter() - t0
         if interrupted:
@@ -80,25 +86,16 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
                 if p.poll() is None:
                     p.send_signal(signal.SIGINT)
         # the body is done: the others finish on its last status; wait, then insist
-        deadline = time.monotonic() + SHUTDOWN_GRACE_S
-        for p in procs.values():
-            try:
-                p.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.send_signal(signal.SIGINT)
-        for p in procs.values():
-            try:
-                p.wait(timeout=3.0)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stuck = _stop(procs)
     finally:
         signal.signal(signal.SIGINT, old)
         for p in procs.values():
             if p.poll() is None:
                 p.kill()
+                p.wait()
 
     codes = {n: p.returncode for n, p in procs.items()}
-    summary, messages = None, None
+    summary, messages, body_done = None, None, False
     try:
         messages, truncated, _ = read_messages(out)
         b = body_run(messages)
@@ -108,6 +105,7 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         fall_time = float(b["step"][fall]) * b["dt"] if fell else None
         body_final = [st for st in _statuses(messages) if st.node == "scbw_body" and st.state in
                       (st.FINISHED, st.FELL, st.FAILED)]
+        body_done = bool(body_final) and body_final[-1].state in (body_final[-1].FINISHED, body_final[-1].FELL) and not truncated
         stepping = body_final[-1].wall_time if body_final and body_final[-1].wall_time > 0 else wall
         summary = run_summary(params.scenario_name, b["dt"], b["q"], b["grf_y"], fell, fall_time, diverged, stepping)
         summary["wall_time_with_startup_s"] = wall
@@ -120,11 +118,43 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         print(f"scbw: {final}", file=sys.stderr)
     if interrupted:
         return EXIT_INTERRUPTED, summary
+    return verdict(codes, stuck, body_done, failed), summary
+
+
+def verdict(codes: dict, stuck: list[str], body_done: bool, failed: str | None = None) -> int:
+    """The run's exit code from the nodes' exit codes. A node that had to be stopped after the
+    body finished or fell with a whole recording (`body_done`: every window was integrated, so
+    every node did its work) hung in its ROS/DDS teardown: its stack is in the log
+    (node_common.TEARDOWN_TRACE_S); that is said, and does not fail the run."""
+    if body_done and stuck:
+        print(f"scbw: warning: {', '.join(stuck)} did not exit within {SHUTDOWN_GRACE_S:g} s after the run ended "
+              f"and had to be stopped; the run itself is complete", file=sys.stderr)
+        codes = {n: (EXIT_OK if n in stuck else c) for n, c in codes.items()}
     if codes["scbw_body"] in (EXIT_OK, EXIT_FELL) and all(c == EXIT_OK for n, c in codes.items() if n != "scbw_body"):
-        return EXIT_OK, summary
+        return EXIT_OK
     first = f"; {failed} ended first ({_how(codes[failed])})" if failed else ""
     print(f"scbw: the run failed{first} (exit codes: {codes})", file=sys.stderr)
-    return EXIT_FAILED, summary
+    return EXIT_FAILED
+
+
+def _stop(procs: dict) -> list[str]:
+    """Wait SHUTDOWN_GRACE_S for every process to exit, then interrupt, then kill, and wait for
+    each; returns the names of those that had to be interrupted or killed."""
+    stuck = []
+    deadline = time.monotonic() + SHUTDOWN_GRACE_S
+    for name, p in procs.items():
+        try:
+            p.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            stuck.append(name)
+            p.send_signal(signal.SIGINT)
+    for name in stuck:
+        try:
+            procs[name].wait(timeout=3.0)
+        except subprocess.TimeoutExpired:
+            procs[name].kill()
+            procs[name].wait()
+    return stuck
 
 
 def _how(code: int | None) -> str:

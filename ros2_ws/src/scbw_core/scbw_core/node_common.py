@@ -64,6 +64,7 @@ HEARTBEAT_PERIOD_S = 0.25       # wall clock
 PEER_TIMEOUT_S = 1.5            # a peer silent this long (wall clock) is declared gone
 STARTUP_TIMEOUT_S = 60.0        # how long to wait for peers to appear at start
 DRAIN_BEFORE_VERDICT_S = 0.05   # wall time spent taking what has arrived before declaring a peer gone
+TEARDOWN_TRACE_S = 3.0          # a node whose ROS teardown takes longer prints its threads' stacks
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -329,8 +330,12 @@ def run_node(make_node, work, on_signal: Interrupted | None = None) -> int:
             except Exception:
                 pass
     finally:
+        # a teardown that hangs (seen once in CI: a node stuck after its run for over 8 s) prints
+        # where, before `scbw run` stops it (graph.SHUTDOWN_GRACE_S)
+        faulthandler.dump_traceback_later(TEARDOWN_TRACE_S, repeat=False, file=sys.stderr)
         if node is not None:
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
+        faulthandler.cancel_dump_traceback_later()
     return code

@@ -107,3 +107,49 @@ def test_the_recorders_subscription_matches_the_publisher_and_keeps_everything_i
     # what the writer delivers reliably the recorder keeps: every message
     if pub.reliability == ReliabilityPolicy.RELIABLE and topic != "/scbw/initial_state":
         assert sub.reliability == ReliabilityPolicy.RELIABLE and sub.history == HistoryPolicy.KEEP_ALL
+
+
+class _Status:
+    def __init__(self, node):
+        self.node = node
+
+
+class _OvertakingExecutor:
+    """The body's last status is taken first; the data it sent before it arrives `late` spins
+    later (different topics: the executor takes their callbacks in any order)."""
+
+    def __init__(self, node, late):
+        self.node, self.late, self.spins, self.data_arrived = node, late, 0, False
+
+    def spin_once(self, timeout_sec=None):
+        self.spins += 1
+        if self.spins == 1:
+            self.node.final_status = _Status("scbw_body")
+        if self.spins == 1 + self.late:
+            self.data_arrived = True
+
+
+class _Node:
+    final_status = None
+
+    def get_name(self):
+        return "scbw_supraspinal"
+
+    def check_peers(self, executor):
+        pass
+
+
+@pytest.mark.parametrize("late", [1, 5])
+def test_a_last_status_that_overtakes_the_data_sent_before_it_does_not_lose_that_data(late):
+    node = _Node()
+    ex = _OvertakingExecutor(node, late)
+    assert NC.spin_until(node, ex, lambda: ex.data_arrived) is True
+
+
+def test_after_the_last_status_a_node_waits_for_data_only_a_moment():
+    node = _Node()
+    ex = _OvertakingExecutor(node, late=10**9)              # the data never comes
+    t0 = time.monotonic()
+    assert NC.spin_until(node, ex, lambda: ex.data_arrived) is False
+    assert NC.FINAL_DRAIN_S <= time.monotonic() - t0 < NC.FINAL_DRAIN_S + 0.5
+    assert NC.RECORDER_DRAIN_S > NC.FINAL_DRAIN_S           # the recorder is still there to record it

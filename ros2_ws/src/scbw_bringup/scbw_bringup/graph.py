@@ -111,6 +111,7 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         summary["wall_time_with_startup_s"] = wall
         summary["recording"] = str(out)
         summary["node_exit_codes"] = codes
+        summary["nodes_stopped"] = stuck          # still there SHUTDOWN_GRACE_S after the run: interrupted or killed
     except RecordingError as exc:
         print(f"scbw: the recording could not be read: {exc}", file=sys.stderr)
     final = _final_message(messages) if messages is not None else _final_message_from_file(out)

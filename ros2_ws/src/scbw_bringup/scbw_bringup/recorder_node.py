@@ -13,7 +13,7 @@ import sys
 import time
 
 from scbw_core.node_common import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, Interrupted, PeerGone, ScbwNode, load_or_exit,
-                                   node_arguments, run_node)
+                                   RECORDER_DRAIN_S, node_arguments, run_node)
 from scbw_core.recording import McapRecorder
 from scbw_core.topics import TOPICS
 
@@ -66,7 +66,7 @@ def main(argv=None) -> int:
                           extra=lambda ap: ap.add_argument("--out", required=True, help="MCAP file to write"))
     params = load_or_exit(args.scenario, "scbw_recorder")
 
-    def drain(node, executor, seconds=1.0):
+    def drain(node, executor, seconds=RECORDER_DRAIN_S):
         """Keep recording a moment: what is in flight, and the other nodes' last statuses."""
         t0 = time.monotonic()
         while time.monotonic() - t0 < seconds:

@@ -64,6 +64,9 @@ HEARTBEAT_PERIOD_S = 0.25       # wall clock
 PEER_TIMEOUT_S = 1.5            # a peer silent this long (wall clock) is declared gone
 STARTUP_TIMEOUT_S = 60.0        # how long to wait for peers to appear at start
 DRAIN_BEFORE_VERDICT_S = 0.05   # wall time spent taking what has arrived before declaring a peer gone
+FINAL_DRAIN_S = 0.25            # wall time a node still takes its inputs after the body's last status
+RECORDER_DRAIN_S = 1.0          # the recorder keeps recording this long after it: > FINAL_DRAIN_S, so the
+                                # other nodes' last windows, sent up to FINAL_DRAIN_S later, are in the file
 TEARDOWN_TRACE_S = 3.0          # a node whose ROS teardown takes longer prints its threads' stacks
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -257,7 +260,9 @@ def disarm_stall_trace() -> None:
 
 
 def spin_until(node: ScbwNode, executor, condition, timeout_s: float | None = None) -> bool:
-    """Spin until condition() holds; raises PeerGone if a peer disappears meanwhile."""
+    """Spin until condition() holds (True); False when another node's final status ends the run
+    first and what arrives within FINAL_DRAIN_S does not make it hold. Raises PeerGone if a
+    peer disappears meanwhile."""
     t0 = time.monotonic()
     arm_stall_trace()
     while not condition():
@@ -265,7 +270,13 @@ def spin_until(node: ScbwNode, executor, condition, timeout_s: float | None = No
         executor.spin_once(timeout_sec=0.02)
         node.check_peers(executor)
         if node.final_status is not None and node.final_status.node != node.get_name():
-            return False
+            # the body's last word can overtake data it sent before it (another topic, another
+            # callback): take what has arrived before giving up (seen under load: the
+            # supraspinal node skipped its last window and the recording lacked its last u_desc)
+            t_end = time.monotonic() + FINAL_DRAIN_S
+            while not condition() and time.monotonic() < t_end:
+                executor.spin_once(timeout_sec=0.01)
+            return condition()
         if timeout_s is not None and time.monotonic() - t0 > timeout_s:
             return False
     return True

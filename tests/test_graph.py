@@ -278,7 +278,9 @@ def test_faults_end_the_run_cleanly_with_a_valid_recording(tmp_path, how):
 # --- shutdown: a node that hangs in its teardown after a complete run (seen once in CI) -------
 
 STUBBORN = "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); print('up', flush=True); time.sleep(60)"
-POLITE = "import time; print('up', flush=True); time.sleep(60)"          # ends on SIGINT
+# ends on SIGINT (the handler set explicitly: a child of a shell's background job inherits SIGINT ignored)
+POLITE = ("import signal, time; signal.signal(signal.SIGINT, signal.default_int_handler); print('up', flush=True); "
+          "time.sleep(60)")
 
 
 def test_stopping_the_graph_interrupts_then_kills_a_node_that_does_not_exit_and_reaps_every_one(monkeypatch):
@@ -296,7 +298,7 @@ def test_stopping_the_graph_interrupts_then_kills_a_node_that_does_not_exit_and_
     assert procs["done"].returncode == 0
     assert procs["polite"].returncode not in (None, 0)                # interrupted
     assert procs["stubborn"].returncode == -signal.SIGKILL            # killed, and reaped: a code, not None
-    assert time.monotonic() - t0 < 0.5 + 3.0 + 2.0
+    assert time.monotonic() - t0 < graph.SHUTDOWN_GRACE_S + graph.INTERRUPT_GRACE_S + 2.0
 
 
 def test_a_node_stopped_after_a_complete_run_is_reported_and_does_not_fail_it(capsys):
@@ -304,14 +306,53 @@ def test_a_node_stopped_after_a_complete_run_is_reported_and_does_not_fail_it(ca
     from scbw_core.node_common import EXIT_FAILED, EXIT_OK
 
     codes = {"scbw_recorder": 0, "scbw_supraspinal": 0, "scbw_spinal": -9, "scbw_body": 0}
-    assert verdict(codes, ["scbw_spinal"], body_done=True) == EXIT_OK
-    assert "scbw_spinal did not exit within" in capsys.readouterr().err
-    # not a complete run (the body failed, or the recording is cut): the run fails
-    assert verdict(codes, ["scbw_spinal"], body_done=False) == EXIT_FAILED
+    assert verdict(codes, ["scbw_spinal"], incomplete=None) == EXIT_OK
+    assert "scbw_spinal did not exit by itself" in capsys.readouterr().err
+    # not a complete run (the body failed, a stream ends early, the recording is cut): the run fails
+    assert verdict(codes, ["scbw_spinal"], incomplete="the body did not finish") == EXIT_FAILED
     assert "the run failed" in capsys.readouterr().err
     # a node that ended with an error by itself fails the run, complete or not
-    assert verdict(dict(codes, scbw_spinal=1), [], body_done=True) == EXIT_FAILED
-    assert verdict(dict(codes, scbw_spinal=1, scbw_supraspinal=-9), ["scbw_supraspinal"], body_done=True) == EXIT_FAILED
+    assert verdict(dict(codes, scbw_spinal=1), [], incomplete=None) == EXIT_FAILED
+    assert verdict(dict(codes, scbw_spinal=1, scbw_supraspinal=-9), ["scbw_supraspinal"], incomplete=None) == EXIT_FAILED
+    # every node exited 0, but a node's last windows are missing: the run fails, and says why
+    assert verdict(dict(codes, scbw_spinal=0), [], incomplete="/scbw/u_desc ends early") == EXIT_FAILED
+    assert "incomplete: /scbw/u_desc ends early" in capsys.readouterr().err
+
+
+def test_a_recording_is_complete_only_with_every_nodes_last_window_and_the_bodys_last_word(tmp_path):
+    from scbw_bringup.graph import run_incomplete
+
+    path = tmp_path / "h.mcap"
+    code, out, err = finish(scbw("run", ZERO_G, "--headless", "--duration", 1.0, "--out", path, "--quiet"))
+    assert code == 0, err
+    messages, truncated, _ = read_messages(path)
+    assert not truncated and run_incomplete(messages) is None
+    for topic in ("/scbw/u_desc", "/scbw/u_alpha", "/scbw/spinal_state"):
+        last = max(i for i, (t, _, _) in enumerate(messages) if t == topic)
+        assert topic in run_incomplete(messages[:last] + messages[last + 1:])
+    no_status = [m for m in messages if m[0] != "/scbw/status"]
+    assert run_incomplete(no_status) == "the body did not finish"
+
+
+def test_the_runner_stops_waiting_for_a_body_that_does_not_exit_after_the_others_ended(monkeypatch):
+    from scbw_bringup import graph
+
+    monkeypatch.setattr(graph, "SHUTDOWN_GRACE_S", 0.3)
+    monkeypatch.setattr(graph, "PEER_NOTICE_S", 0.3)
+    sleeper = [sys.executable, "-c", "import time; time.sleep(60)"]
+    procs = {"scbw_recorder": subprocess.Popen([sys.executable, "-c", "pass"]), "scbw_body": subprocess.Popen(sleeper)}
+    failing = {"scbw_spinal": subprocess.Popen([sys.executable, "-c", "raise SystemExit(1)"]),
+               "scbw_body": subprocess.Popen(sleeper)}
+    try:
+        t0 = time.monotonic()
+        assert graph._wait_for_end(procs, lambda: False) is None          # the recorder ended well
+        assert time.monotonic() - t0 < 10.0
+        assert procs["scbw_body"].poll() is None                          # _wait_for_end only waits
+        assert graph._wait_for_end(failing, lambda: False) == "scbw_spinal"
+    finally:
+        for p in [*procs.values(), *failing.values()]:
+            p.kill()
+            p.wait()
 
 
 HANGING_TEARDOWN = """

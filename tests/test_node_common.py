@@ -153,3 +153,38 @@ def test_after_the_last_status_a_node_waits_for_data_only_a_moment():
     assert NC.spin_until(node, ex, lambda: ex.data_arrived) is False
     assert NC.FINAL_DRAIN_S <= time.monotonic() - t0 < NC.FINAL_DRAIN_S + 0.5
     assert NC.RECORDER_DRAIN_S > NC.FINAL_DRAIN_S           # the recorder is still there to record it
+
+
+def test_a_peer_that_finished_and_left_is_not_declared_gone(ros):
+    """The body leaves about half a second after its last status; a node that comes to look
+    later (held up, under load) must end on that status, not on PeerGone."""
+    watcher = NC.ScbwNode("test_watcher", ["scbw_body"])
+    body = NC.ScbwNode("scbw_body", [])
+    stop, thread = spin_in_thread(body)
+    executor = rclpy.executors.SingleThreadedExecutor()
+    executor.add_node(watcher)
+    try:
+        t0 = time.monotonic()
+        while "scbw_body" not in watcher.last_seen and time.monotonic() - t0 < 20.0:
+            executor.spin_once(timeout_sec=0.05)
+        assert "scbw_body" in watcher.last_seen, "the body's heartbeats never arrived"
+        body.status(body._RunStatus.FINISHED, "finished: test")
+        t0 = time.monotonic()
+        while watcher.final_status is None and time.monotonic() - t0 < 20.0:
+            executor.spin_once(timeout_sec=0.05)     # the watcher has the last word ...
+        stop.set()                                   # ... the body goes silent for good ...
+        thread.join()
+        time.sleep(NC.PEER_TIMEOUT_S + 0.5)          # ... and the watcher comes to look late
+        assert NC.spin_until(watcher, executor, lambda: False) is False   # ends on the status, no PeerGone
+        assert watcher.final_status.state == watcher.final_status.FINISHED
+        assert watcher.missing_peers() == []
+    finally:
+        stop.set()
+        watcher.destroy_node()
+        body.destroy_node()
+
+
+def test_a_hung_teardown_prints_before_scbw_run_stops_the_node():
+    from scbw_bringup import graph
+
+    assert NC.TEARDOWN_TRACE_S < graph.SHUTDOWN_GRACE_S

@@ -24,7 +24,11 @@ NODES = [  # (name, module): started in this order, the body last
     ("scbw_body", "scbw_body.body_node"),
 ]
 EXIT_FELL = 3
-SHUTDOWN_GRACE_S = 5.0
+SHUTDOWN_GRACE_S = 5.0      # s: after the run's end, how long every node has to exit by itself
+INTERRUPT_GRACE_S = 3.0     # s: then, after SIGINT, before SIGKILL
+PEER_NOTICE_S = 3.0         # s: after a node ends abnormally, how long the others get to notice it
+                            #    (heartbeats: node_common.PEER_TIMEOUT_S) and end the run
+OUTPUT_TOPICS = {"scbw_spinal": ("/scbw/u_alpha", "/scbw/spinal_state"), "scbw_supraspinal": ("/scbw/u_desc",)}
 
 
 def graph_environment() -> dict:
@@ -62,24 +66,7 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         if progress:
             print(f"scbw: {params.scenario_name}, {duration:g} s simulated, graph of {len(NODES)} processes, "
                   f"recording to {out}", file=sys.stderr)
-        body, recorder = procs["scbw_body"], procs["scbw_recorder"]
-        failed: str | None = None
-        recorder_done: float | None = None        # when the recorder ended well (after the body's last word)
-        while body.poll() is None and not interrupted:
-            for name, p in procs.items():
-                if p.poll() is not None and p.returncode not in (EXIT_OK,) and failed is None:
-                    failed = name                       # the first node to end abnormally
-            if failed:
-                # the others notice a dead node within 2 s (heartbeats); give them that long
-                deadline = time.monotonic() + 3.0
-                while body.poll() is None and time.monotonic() < deadline:
-                    time.sleep(0.05)
-                break
-            if recorder_done is None and recorder.poll() == EXIT_OK:
-                recorder_done = time.monotonic()
-            if recorder_done is not None and time.monotonic() - recorder_done > SHUTDOWN_GRACE_S:
-                break                                   # the body has said its last word but does not exit
-            time.sleep(0.05)
+        failed = _wait_for_end(procs, lambda: interrupted)
         wall = time.perf_counter() - t0
         if interrupted:
             for p in procs.values():
@@ -95,7 +82,7 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
                 p.wait()
 
     codes = {n: p.returncode for n, p in procs.items()}
-    summary, messages, body_done = None, None, False
+    summary, messages, incomplete = None, None, "the recording could not be read"
     try:
         messages, truncated, _ = read_messages(out)
         b = body_run(messages)
@@ -105,7 +92,7 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         fall_time = float(b["step"][fall]) * b["dt"] if fell else None
         body_final = [st for st in _statuses(messages) if st.node == "scbw_body" and st.state in
                       (st.FINISHED, st.FELL, st.FAILED)]
-        body_done = bool(body_final) and body_final[-1].state in (body_final[-1].FINISHED, body_final[-1].FELL) and not truncated
+        incomplete = "the recording is cut short" if truncated else run_incomplete(messages)
         stepping = body_final[-1].wall_time if body_final and body_final[-1].wall_time > 0 else wall
         summary = run_summary(params.scenario_name, b["dt"], b["q"], b["grf_y"], fell, fall_time, diverged, stepping)
         summary["wall_time_with_startup_s"] = wall
@@ -119,28 +106,79 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         print(f"scbw: {final}", file=sys.stderr)
     if interrupted:
         return EXIT_INTERRUPTED, summary
-    return verdict(codes, stuck, body_done, failed), summary
+    return verdict(codes, stuck, incomplete, failed), summary
 
 
-def verdict(codes: dict, stuck: list[str], body_done: bool, failed: str | None = None) -> int:
-    """The run's exit code from the nodes' exit codes. A node that had to be stopped after the
-    body finished or fell with a whole recording (`body_done`: every window was integrated, so
-    every node did its work) hung in its ROS/DDS teardown: its stack is in the log
-    (node_common.TEARDOWN_TRACE_S); that is said, and does not fail the run."""
-    if body_done and stuck:
-        print(f"scbw: warning: {', '.join(stuck)} did not exit within {SHUTDOWN_GRACE_S:g} s after the run ended "
+def run_incomplete(messages) -> str | None:
+    """None when the run in a recording is complete: the body's last status says it finished or
+    fell, and the streams of the spinal and supraspinal nodes reach the body's last step (as in
+    a headless run); otherwise what is missing."""
+    from .reading import windows
+
+    finals = [st for st in _statuses(messages) if st.node == "scbw_body" and st.state in (st.FINISHED, st.FELL, st.FAILED)]
+    if not finals or finals[-1].state == finals[-1].FAILED:
+        return "the body did not finish"
+    body = windows(messages, "/scbw/body_state")
+    if not body:
+        return "the recording has no body state"
+    end = body[-1]["first_step"] + len(body[-1]["samples"])
+    for node, topics in OUTPUT_TOPICS.items():
+        for topic in topics:
+            ws = windows(messages, topic)
+            reached = ws[-1]["first_step"] + len(ws[-1]["samples"]) if ws else 0
+            if reached < end:
+                return f"{topic} ({node}) ends at step {reached}, the body at step {end}"
+    return None
+
+
+def verdict(codes: dict, stuck: list[str], incomplete: str | None, failed: str | None = None) -> int:
+    """The run's exit code from the nodes' exit codes and the recording (`incomplete`: None
+    when run_incomplete found every node's work in it, else what is missing). A complete run
+    with a node that had to be stopped afterwards (hung in its ROS/DDS teardown: its stack is
+    in the log, node_common.TEARDOWN_TRACE_S) is said and counts; a recording that lacks a
+    node's last windows fails the run even when every node exited 0."""
+    if incomplete is None and stuck:
+        print(f"scbw: warning: {', '.join(stuck)} did not exit by itself after the run ended "
               f"and had to be stopped; the run itself is complete", file=sys.stderr)
         codes = {n: (EXIT_OK if n in stuck else c) for n, c in codes.items()}
-    if codes["scbw_body"] in (EXIT_OK, EXIT_FELL) and all(c == EXIT_OK for n, c in codes.items() if n != "scbw_body"):
+    nodes_ok = codes["scbw_body"] in (EXIT_OK, EXIT_FELL) and all(c == EXIT_OK for n, c in codes.items() if n != "scbw_body")
+    if nodes_ok and incomplete is None:
         return EXIT_OK
     first = f"; {failed} ended first ({_how(codes[failed])})" if failed else ""
-    print(f"scbw: the run failed{first} (exit codes: {codes})", file=sys.stderr)
+    lacking = f"; incomplete: {incomplete}" if nodes_ok else ""
+    print(f"scbw: the run failed{first}{lacking} (exit codes: {codes})", file=sys.stderr)
     return EXIT_FAILED
 
 
+def _wait_for_end(procs: dict, interrupted) -> str | None:
+    """Wait until the body exits, a node ends abnormally (then PEER_NOTICE_S more), Ctrl-C
+    (`interrupted()`), or SHUTDOWN_GRACE_S after another node ended well (the spinal,
+    supraspinal and recorder nodes exit 0 only once the run is over: a body still there then
+    has said its last word but does not exit). Returns the first node that ended abnormally."""
+    body = procs["scbw_body"]
+    failed: str | None = None
+    ended_well: float | None = None
+    while body.poll() is None and not interrupted():
+        for name, p in procs.items():
+            if p.poll() is not None and p.returncode != EXIT_OK and failed is None:
+                failed = name                       # the first node to end abnormally
+        if failed:
+            deadline = time.monotonic() + PEER_NOTICE_S
+            while body.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.05)
+            break
+        if ended_well is None and any(p.poll() == EXIT_OK for n, p in procs.items() if n != "scbw_body"):
+            ended_well = time.monotonic()
+        if ended_well is not None and time.monotonic() - ended_well > SHUTDOWN_GRACE_S:
+            break
+        time.sleep(0.05)
+    return failed
+
+
 def _stop(procs: dict) -> list[str]:
-    """Wait SHUTDOWN_GRACE_S for every process to exit, then interrupt, then kill, and wait for
-    each; returns the names of those that had to be interrupted or killed."""
+    """Wait SHUTDOWN_GRACE_S for every process to exit, then interrupt the others and give them
+    INTERRUPT_GRACE_S together, then kill and reap what is left; returns the names of those
+    that had to be interrupted."""
     stuck = []
     deadline = time.monotonic() + SHUTDOWN_GRACE_S
     for name, p in procs.items():
@@ -149,9 +187,10 @@ def _stop(procs: dict) -> list[str]:
         except subprocess.TimeoutExpired:
             stuck.append(name)
             p.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + INTERRUPT_GRACE_S
     for name in stuck:
         try:
-            procs[name].wait(timeout=3.0)
+            procs[name].wait(timeout=max(0.1, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
             procs[name].kill()
             procs[name].wait()

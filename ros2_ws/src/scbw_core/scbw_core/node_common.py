@@ -65,8 +65,9 @@ PEER_TIMEOUT_S = 1.5            # a peer silent this long (wall clock) is declar
 STARTUP_TIMEOUT_S = 60.0        # how long to wait for peers to appear at start
 DRAIN_BEFORE_VERDICT_S = 0.05   # wall time spent taking what has arrived before declaring a peer gone
 FINAL_DRAIN_S = 0.25            # wall time a node still takes its inputs after the body's last status
-RECORDER_DRAIN_S = 1.0          # the recorder keeps recording this long after it: > FINAL_DRAIN_S, so the
-                                # other nodes' last windows, sent up to FINAL_DRAIN_S later, are in the file
+RECORDER_DRAIN_S = 1.0          # the recorder keeps recording this long after it, a margin for the other
+                                # nodes' last windows (each takes up to FINAL_DRAIN_S, from when it hears
+                                # the status, plus its compute time); `scbw run` checks that they are there
 TEARDOWN_TRACE_S = 3.0          # a node whose ROS teardown takes longer prints its threads' stacks
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -137,6 +138,7 @@ class ScbwNode(Node):
         self.create_timer(HEARTBEAT_PERIOD_S, self._beat)
         self.started = time.monotonic()
         self.peer_state: dict[str, int] = {}
+        self.finished_peers: set[str] = set()
         # readiness: {publisher: matched subscriptions needed}, {subscription: matched publishers needed}
         self.ready_pubs: dict = {}
         self.ready_subs: dict = {}
@@ -180,16 +182,21 @@ class ScbwNode(Node):
 
     def _on_status(self, msg) -> None:
         self.last_seen[msg.node] = time.monotonic()
+        if msg.state in (msg.FINISHED, msg.FELL):
+            self.finished_peers.add(msg.node)       # it has said its last word: its silence is no fault
         if msg.node == "scbw_body" and msg.state in (msg.FINISHED, msg.FELL, msg.FAILED):
             self.final_status = msg
         elif msg.state == msg.FAILED and self.final_status is None:
             self.final_status = msg
 
     def missing_peers(self) -> list[str]:
-        """Peers not heard from within PEER_TIMEOUT_S (or never, after STARTUP_TIMEOUT_S)."""
+        """Peers not heard from within PEER_TIMEOUT_S (or never, after STARTUP_TIMEOUT_S), except
+        those that have finished (a body that finished or fell, then left)."""
         now = time.monotonic()
         gone = []
         for p in self.peers:
+            if p in self.finished_peers:
+                continue
             seen = self.last_seen.get(p)
             if seen is None:
                 if now - self.started > STARTUP_TIMEOUT_S:

@@ -45,17 +45,24 @@ def spin_in_thread(node):
     return stop, thread
 
 
-def test_a_node_held_up_past_the_timeout_takes_the_waiting_beats_before_it_declares_a_peer_gone(ros):
-    watcher = NC.ScbwNode("test_watcher", ["test_beater"])
-    beater = NC.ScbwNode("test_beater", [])
-    stop, thread = spin_in_thread(beater)
+def watcher_and_peer(name):
+    """A watcher node (spun by the test) that has heard the heartbeat of a peer `name` (spun in
+    a thread until `stop` is set)."""
+    watcher = NC.ScbwNode("test_watcher", [name])
+    peer = NC.ScbwNode(name, [])
+    stop, thread = spin_in_thread(peer)
     executor = rclpy.executors.SingleThreadedExecutor()
     executor.add_node(watcher)
+    t0 = time.monotonic()
+    while name not in watcher.last_seen and time.monotonic() - t0 < 20.0:
+        executor.spin_once(timeout_sec=0.05)
+    assert name in watcher.last_seen, f"{name}'s heartbeats never arrived"
+    return watcher, peer, executor, stop, thread
+
+
+def test_a_node_held_up_past_the_timeout_takes_the_waiting_beats_before_it_declares_a_peer_gone(ros):
+    watcher, beater, executor, stop, thread = watcher_and_peer("test_beater")
     try:
-        t0 = time.monotonic()
-        while "test_beater" not in watcher.last_seen and time.monotonic() - t0 < 20.0:
-            executor.spin_once(timeout_sec=0.05)
-        assert "test_beater" in watcher.last_seen, "the beater's heartbeats never arrived"
         time.sleep(NC.PEER_TIMEOUT_S + 0.5)          # the watcher is held up; the beater keeps beating
         assert watcher.missing_peers() == ["test_beater"]       # by what the watcher has taken so far
         watcher.check_peers(executor)                # takes the beats waiting in its queue: no verdict
@@ -158,16 +165,8 @@ def test_after_the_last_status_a_node_waits_for_data_only_a_moment():
 def test_a_peer_that_finished_and_left_is_not_declared_gone(ros):
     """The body leaves about half a second after its last status; a node that comes to look
     later (held up, under load) must end on that status, not on PeerGone."""
-    watcher = NC.ScbwNode("test_watcher", ["scbw_body"])
-    body = NC.ScbwNode("scbw_body", [])
-    stop, thread = spin_in_thread(body)
-    executor = rclpy.executors.SingleThreadedExecutor()
-    executor.add_node(watcher)
+    watcher, body, executor, stop, thread = watcher_and_peer("scbw_body")
     try:
-        t0 = time.monotonic()
-        while "scbw_body" not in watcher.last_seen and time.monotonic() - t0 < 20.0:
-            executor.spin_once(timeout_sec=0.05)
-        assert "scbw_body" in watcher.last_seen, "the body's heartbeats never arrived"
         body.status(body._RunStatus.FINISHED, "finished: test")
         t0 = time.monotonic()
         while watcher.final_status is None and time.monotonic() - t0 < 20.0:

@@ -90,8 +90,7 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         fall, diverged = fall_index(b["q"], b["qd"], params)
         fell = fall is not None
         fall_time = float(b["step"][fall]) * b["dt"] if fell else None
-        body_final = [st for st in _statuses(messages) if st.node == "scbw_body" and st.state in
-                      (st.FINISHED, st.FELL, st.FAILED)]
+        body_final = _body_final_statuses(messages)
         incomplete = "the recording is cut short" if truncated else run_incomplete(messages)
         stepping = body_final[-1].wall_time if body_final and body_final[-1].wall_time > 0 else wall
         summary = run_summary(params.scenario_name, b["dt"], b["q"], b["grf_y"], fell, fall_time, diverged, stepping)
@@ -115,7 +114,7 @@ def run_incomplete(messages) -> str | None:
     a headless run); otherwise what is missing."""
     from .reading import windows
 
-    finals = [st for st in _statuses(messages) if st.node == "scbw_body" and st.state in (st.FINISHED, st.FELL, st.FAILED)]
+    finals = _body_final_statuses(messages)
     if not finals or finals[-1].state == finals[-1].FAILED:
         return "the body did not finish"
     body = windows(messages, "/scbw/body_state")
@@ -209,6 +208,11 @@ def _statuses(messages):
     from rclpy.serialization import deserialize_message
     from scbw_msgs.msg import RunStatus
     return [deserialize_message(d, RunStatus) for t, _, d in messages if t == "/scbw/status"]
+
+
+def _body_final_statuses(messages):
+    """The body's statuses that end a run (finished, fell, failed), in order."""
+    return [st for st in _statuses(messages) if st.node == "scbw_body" and st.state in (st.FINISHED, st.FELL, st.FAILED)]
 
 
 def _final_message(messages) -> str | None:

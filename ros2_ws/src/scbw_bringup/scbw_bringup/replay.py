@@ -10,12 +10,20 @@ from .reading import RecordingError, read_messages
 from .recorder_node import msg_class
 
 PROGRESS_EVERY_S = 2.0
+# How long before each message's time the replay stops sleeping and polls the clock instead:
+# it absorbs the usual oversleep (~0.1-0.5 ms). Longer polling does not buy punctuality on a
+# 2-core machine: measured on this project's VM over 25 replays each, polling the last 25 ms
+# (one core busy) made the subscriber's timing worse (max 10.3 ms vs 2.5 ms), as the poller
+# competes with the middleware's threads; so does raising its priority (nice -10, SCHED_FIFO).
+SPIN_BEFORE_DUE_S = 0.002
+SLEEP_CHUNK_S = 0.01           # longest single sleep while waiting: keeps progress and Ctrl-C timely
 
 
 def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for_subscribers: bool = False,
            discovery_s: float = 2.0, wait_limit_s: float = 20.0) -> int:
     """Publish every message at its recorded time / rate. Waits discovery_s for subscribers to
-    find the publishers; with wait_for_subscribers, until every topic has one (at most wait_limit_s)."""
+    find the publishers; with wait_for_subscribers, until every topic has one (at most wait_limit_s).
+    Sleeps until SPIN_BEFORE_DUE_S before each message is due, then polls the clock."""
     import rclpy
     from mcap.reader import make_reader
     from scbw_core.node_common import qos_for
@@ -54,12 +62,12 @@ def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for
         last_report = t0
         for i, (topic, log_time, data) in enumerate(messages):
             due = t0 + (log_time - t0_log) * 1e-9 / rate
-            while True:                                   # sleep, then spin the last 2 ms
+            while True:                                   # sleep, then poll the last moments
                 now = time.monotonic()
                 if now >= due:
                     break
-                if due - now > 0.002:
-                    time.sleep(min(due - now - 0.002, 0.01))
+                if due - now > SPIN_BEFORE_DUE_S:
+                    time.sleep(min(due - now - SPIN_BEFORE_DUE_S, SLEEP_CHUNK_S))
             pubs[topic].publish(data)
             if progress and now - last_report >= PROGRESS_EVERY_S:
                 last_report = now

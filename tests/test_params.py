@@ -122,6 +122,21 @@ def test_stability_rejects_bad_command_line_values(args, fragment):
     assert proc.returncode == 2
 
 
+@pytest.mark.parametrize("args, fragment", [
+    (["muscles.act_length[5]"], "'muscles.act_length[5]': expected KEY=V1,V2,..."),
+    (["muscles.act_lenght[5]=0.2"], "unknown key 'muscles.act_lenght'"),
+    (["muscles.act_length[5]=0.2,abc"], "'muscles.act_length[5]': 'abc' is not a number"),
+    (["muscles.act_length[12]=0.2"], "index 12 out of range"),
+    (["ground.mu_k=-1"], "ground.mu_k"),
+    (["ground.mu_k=0.5", "ground.mu_k=0.6"], "a key is given twice: ground.mu_k"),
+    (["ground.mu_k=0.5", "--duration", "0"], "--duration"),
+])
+def test_sweep_rejects_bad_command_line_values(args, fragment):
+    proc = run_cli("sweep", "normal_walking", *args, timeout=120)
+    assert_clean_failure(proc, fragment)
+    assert proc.returncode == 2
+
+
 def test_every_shipped_scenario_and_tuning_file_loads():
     from conftest import ROOT
 

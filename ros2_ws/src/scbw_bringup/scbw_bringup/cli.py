@@ -6,6 +6,7 @@
     scbw bench [--json FILE] [--duration S]
     scbw tune SCENARIO [--duration S] [--generations G] [--popsize P] [--out FILE.json]
     scbw stability [SCENARIO] [--at-cycle K] [--cycles N] [--eps E] [--coordinate NAME] [--json FILE]
+    scbw sweep SCENARIO KEY=V1,V2,... [KEY=...] [--grid] [--duration S] [--start-perturbation RAD] [--json FILE]
 
 Bad input (a parameter or scenario file, a command-line value) stops with a message that
 names the file, the key and what was expected, and a non-zero exit status; no traceback
@@ -147,6 +148,19 @@ def build_parser() -> argparse.ArgumentParser:
                            "the mean cost of the four runs counts (a gait, not one lucky run); 0 = off")
     tune.add_argument("--out", type=output_file, default=Path("tune-best.json"))
 
+    sw = sub.add_parser("sweep", help="the walk with one value (or a grid of values) changed, from several starts")
+    sw.add_argument("scenario", help="scenario name or file")
+    sw.add_argument("specs", nargs="+", metavar="KEY=V1,V2,...",
+                    help="a parameter (section.key, section.key[i], section.key[*]) and the values to try")
+    sw.add_argument("--grid", action="store_true", help="try every combination of the keys' values (default: "
+                                                        "each value alone)")
+    sw.add_argument("--duration", type=positive_seconds, default=20.0, help="simulated seconds per run (default 20)")
+    sw.add_argument("--start-perturbation", type=non_negative_float, default=0.03, metavar="RAD",
+                    help="also run from three starts with one hip angle changed (right hip +RAD and -RAD, left "
+                         "hip +RAD; default 0.03); 0 = Appendix C's start only")
+    sw.add_argument("--workers", type=positive_int, default=2)
+    sw.add_argument("--json", type=output_file, help="write every run's summary as JSON to this file")
+
     stab = sub.add_parser("stability", help="how a small perturbation of the walk grows per cycle (twin runs): "
                                             "an estimate of its limit cycle's largest Floquet multiplier")
     stab.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, help="scenario name or file")
@@ -254,6 +268,20 @@ def cmd_tune(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import format_row, parse_spec, progress, sweep, write_json
+
+    specs = [parse_spec(t) for t in args.specs]
+    params = load_scenario(args.scenario)
+    rows = sweep(params, specs, args.duration, args.start_perturbation, args.grid, args.workers, log=progress)
+    print(f"{params.scenario_name}: {args.duration:g} s from {len(rows[0]['runs'])} start(s)")
+    for row in rows:
+        print("  " + format_row(row))
+    if args.json:
+        write_json(args.json, params.scenario_name, args.duration, args.start_perturbation, args.grid, rows)
+    return 0
+
+
 def cmd_stability(args) -> int:
     from .stability import coordinate_names, perturbation_growth
 
@@ -287,7 +315,8 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return {"run": cmd_run, "bench": cmd_bench, "tune": cmd_tune, "pulse": cmd_pulse,
-                "replay": cmd_replay, "report": cmd_report, "stability": cmd_stability}[args.command](args)
+                "replay": cmd_replay, "report": cmd_report, "stability": cmd_stability,
+                "sweep": cmd_sweep}[args.command](args)
     except ParamError as exc:
         print(f"scbw: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

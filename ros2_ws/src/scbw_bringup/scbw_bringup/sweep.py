@@ -1,0 +1,112 @@
+"""`scbw sweep SCENARIO KEY=V1,V2,... [...]`: what changing one value (or a grid of values) does
+to the walk, run headless from several starts.
+
+Each KEY names a parameter as a scenario's [free] table does ("section.key", "section.key[i]",
+"section.key[*]" for every entry of a vector, tied). Without `--grid` each KEY's values are
+tried one at a time, the others left as the scenario has them; with `--grid` every combination
+is tried. Every setting runs from the starts of `tune.perturbed_starts` (Appendix C's initial
+state and three with one hip angle changed by --start-perturbation; 0: Appendix C's only), so
+that a fall that only one start meets is told apart from a value that cannot walk (docs/MODEL.md,
+Findings: a fall time measures how finely a fit is tuned to its start). The scenario itself,
+unchanged, is the first row. Each run goes through the same objects as `scbw run --headless`.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import multiprocessing as mp
+import sys
+import time
+
+from scbw_core.params import ParamError, Params, parse_path
+
+from .tune import perturbed_starts
+
+SUMMARY_KEYS = ("fell", "fall_time_s", "distance_m", "mean_speed_mps", "stride_period_s", "limit_cycle_rms_deg",
+                "strikes_alternate")
+
+
+def parse_spec(text: str) -> tuple[str, list[float]]:
+    """'section.key[i]=v1,v2,...' -> (path, [v1, v2, ...]); a ParamError names what is wrong."""
+    key, sep, values = text.partition("=")
+    key = key.strip()
+    if not sep or not key or not values.strip():
+        raise ParamError(f"sweep: '{text}': expected KEY=V1,V2,... (e.g. muscles.act_length[5]=0.2,0.25)")
+    parse_path(key.replace("[*]", ""), "sweep")               # an unknown section or key stops here
+    out = []
+    for v in values.split(","):
+        try:
+            x = float(v)
+        except ValueError:
+            raise ParamError(f"sweep: '{key}': '{v.strip()}' is not a number") from None
+        if not math.isfinite(x):
+            raise ParamError(f"sweep: '{key}': expected finite numbers, got '{v.strip()}'")
+        out.append(x)
+    return key, out
+
+
+def settings(specs: list[tuple[str, list[float]]], grid: bool) -> list[dict]:
+    """The changes to try: the scenario unchanged ({}), then each value alone or, with grid, each combination."""
+    keys = [k for k, _ in specs]
+    if len(set(keys)) != len(keys):
+        raise ParamError(f"sweep: a key is given twice: {', '.join(sorted(k for k in set(keys) if keys.count(k) > 1))}")
+    if grid:
+        return [{}] + [dict(zip(keys, combo)) for combo in itertools.product(*(v for _, v in specs))]
+    return [{}] + [{k: v} for k, values in specs for v in values]
+
+
+def _run_one(args) -> dict:
+    """One headless run of one setting from one start; the summary keys of SUMMARY_KEYS."""
+    from .headless import Simulation
+    from .run import summary_of
+
+    params, duration = args
+    sim = Simulation(params, keep_muscles=False)
+    try:
+        sim.run(duration)
+        s = summary_of(sim)
+    finally:
+        sim.close()
+    return {k: s[k] for k in SUMMARY_KEYS}
+
+
+def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float, start_perturbation: float = 0.03,
+          grid: bool = False, workers: int = 2, log=None) -> list[dict]:
+    """Run every setting from every start; one row per setting: its changes and the runs' summaries.
+    Every setting is checked (Params.with_values) before anything runs."""
+    rows = []
+    for changes in settings(specs, grid):
+        p = params.with_values(changes, origin="sweep") if changes else params
+        rows.append({"changes": changes, "starts": perturbed_starts(p, start_perturbation)})
+    jobs = [(q, duration) for r in rows for q in r["starts"]]
+    t0 = time.perf_counter()
+    results = []
+    with mp.get_context("fork").Pool(workers) as pool:
+        for k, res in enumerate(pool.imap(_run_one, jobs)):
+            results.append(res)
+            if log and (k + 1) % len(rows[0]["starts"]) == 0:
+                log(f"  sweep: {(k + 1) // len(rows[0]['starts'])}/{len(rows)} settings, "
+                    f"{time.perf_counter() - t0:.0f} s")
+    n = len(rows[0]["starts"])
+    return [{"changes": r["changes"], "runs": results[i * n:(i + 1) * n]} for i, r in enumerate(rows)]
+
+
+def format_row(row: dict) -> str:
+    """'KEY=V ...: ok 1.86 m/s | fell 5.3 s (0.70 m/s) | ...'"""
+    what = " ".join(f"{k}={v:g}" for k, v in row["changes"].items()) or "(scenario as it is)"
+    runs = []
+    for s in row["runs"]:
+        v = s["mean_speed_mps"]
+        speed = "n/a" if v is None else f"{v:.2f} m/s"
+        runs.append(f"fell {s['fall_time_s']:.1f} s ({speed})" if s["fell"] else f"ok {speed}")
+    return f"{what}: " + " | ".join(runs)
+
+
+def write_json(path, scenario: str, duration: float, start_perturbation: float, grid: bool, rows: list[dict]) -> None:
+    path.write_text(json.dumps({"scenario": scenario, "duration_s": duration, "start_perturbation_rad": start_perturbation,
+                                "grid": grid, "rows": rows}, indent=2))
+
+
+def progress(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)

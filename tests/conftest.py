@@ -18,9 +18,15 @@ def params():
     return load_params()
 
 
+# The walking tests (tests/test_gait.py and others that take `normal_walking`) run on the default
+# scenario; SCBW_WALK_SCENARIO=NAME_OR_FILE runs them on another one, e.g. a tuning result:
+#   SCBW_WALK_SCENARIO=scenarios/tuning/X.toml scripts/scbw test tests/test_gait.py --runxfail
+WALK_SCENARIO_ENV = "SCBW_WALK_SCENARIO"
+
+
 @pytest.fixture(scope="session")
 def normal_walking():
-    return load_scenario("normal_walking")
+    return load_scenario(os.environ.get(WALK_SCENARIO_ENV) or "normal_walking")
 
 
 def run_cli(*args, timeout=600, cwd=None):

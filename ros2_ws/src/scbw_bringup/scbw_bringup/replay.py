@@ -12,7 +12,7 @@ from .recorder_node import msg_class
 PROGRESS_EVERY_S = 2.0
 # How long before each message's time the replay stops sleeping and polls the clock instead:
 # it absorbs the usual oversleep (~0.1-0.5 ms). Longer polling does not buy punctuality on a
-# 2-core machine: measured on this project's VM over 25 replays each, polling the last 25 ms
+# 2-core machine: measured on this project's VM over ~20 replays each, polling the last 25 ms
 # (one core busy) made the subscriber's timing worse (max 10.3 ms vs 2.5 ms), as the poller
 # competes with the middleware's threads; so does raising its priority (nice -10, SCHED_FIFO).
 SPIN_BEFORE_DUE_S = 0.002

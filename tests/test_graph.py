@@ -202,7 +202,7 @@ REPLAY_TIMING_ATTEMPTS = 3
 
 def replay_and_listen(path, topics):
     """Replay `topics` of `path` at rate 1 into a listener in this process; return what arrived,
-    as (arrival time [s, monotonic], topic, bytes) in order of arrival, and the replay's return code."""
+    as (arrival time [s, monotonic], topic, bytes) in order of arrival; the replay must exit 0."""
     import rclpy
 
     from scbw_bringup.recorder_node import msg_class

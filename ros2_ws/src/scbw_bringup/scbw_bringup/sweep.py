@@ -21,6 +21,7 @@ import time
 
 from scbw_core.params import ParamError, Params, parse_path
 
+from .run import run_headless
 from .tune import perturbed_starts
 
 SUMMARY_KEYS = ("fell", "fall_time_s", "distance_m", "mean_speed_mps", "stride_period_s", "limit_cycle_rms_deg",
@@ -57,17 +58,9 @@ def settings(specs: list[tuple[str, list[float]]], grid: bool) -> list[dict]:
 
 
 def _run_one(args) -> dict:
-    """One headless run of one setting from one start; the summary keys of SUMMARY_KEYS."""
-    from .headless import Simulation
-    from .run import summary_of
-
+    """One headless run (run.run_headless) of one setting from one start; the keys of SUMMARY_KEYS."""
     params, duration = args
-    sim = Simulation(params, keep_muscles=False)
-    try:
-        sim.run(duration)
-        s = summary_of(sim)
-    finally:
-        sim.close()
+    s = run_headless(params, duration, progress=False)
     return {k: s[k] for k in SUMMARY_KEYS}
 
 
@@ -79,16 +72,15 @@ def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float,
     for changes in settings(specs, grid):
         p = params.with_values(changes, origin="sweep") if changes else params
         rows.append({"changes": changes, "starts": perturbed_starts(p, start_perturbation)})
+    n = len(rows[0]["starts"])                                  # runs per setting
     jobs = [(q, duration) for r in rows for q in r["starts"]]
     t0 = time.perf_counter()
     results = []
     with mp.get_context("fork").Pool(workers) as pool:
         for k, res in enumerate(pool.imap(_run_one, jobs)):
             results.append(res)
-            if log and (k + 1) % len(rows[0]["starts"]) == 0:
-                log(f"  sweep: {(k + 1) // len(rows[0]['starts'])}/{len(rows)} settings, "
-                    f"{time.perf_counter() - t0:.0f} s")
-    n = len(rows[0]["starts"])
+            if log and (k + 1) % n == 0:
+                log(f"  sweep: {(k + 1) // n}/{len(rows)} settings, {time.perf_counter() - t0:.0f} s")
     return [{"changes": r["changes"], "runs": results[i * n:(i + 1) * n]} for i, r in enumerate(rows)]
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scbw_bringup import gait
+from scbw_bringup import gait_features as gf
 from scbw_bringup.headless import Simulation
 from scbw_bringup.run import summary_of
 from scbw_body.kinematics import leg_angles
@@ -27,81 +27,57 @@ def walk(normal_walking):
     weight = sim.body.anth.total_mass * normal_walking.simulation.gravity
     sim.close()
     dt = normal_walking.simulation.dt
-    theta = leg_angles(a["q"])
-    fy, fx = a["grf_y"], a["grf_x"]
-    R_t = np.stack([(fy[:, 0] + fy[:, 1]) > 0, (fy[:, 2] + fy[:, 3]) > 0], axis=1).astype(float)
-    strikes = gait.foot_strikes((fy[:, 0] > 0).astype(float), dt)
-    offs = gait.foot_offs(R_t[:, 0], dt)
-    strides = []           # last three right strides: (strike, toe-off, next strike)
-    for a0, a1 in zip(strikes[:-1], strikes[1:]):
-        o = offs[(offs > a0) & (offs < a1)]
-        if len(o) == 1:
-            strides.append((a0, int(o[0]), a1))
-    return dict(summary=summary, dt=dt, theta=theta, Fy=(fy[:, 0] + fy[:, 1]) / weight,
-                Fx=(fx[:, 0] + fx[:, 1]) / weight, strides=strides[-3:])
+    features = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], weight, dt, last=3)
+    return dict(summary=summary, features=features)
 
 
 def test_it_walks_without_falling(walk):
     s = walk["summary"]
     assert not s["fell"], s
     assert s["strikes_alternate"]
-    assert len(walk["strides"]) == 3
+    assert len(walk["features"]) == 3
 
 
-def peaks(y, min_prominence):
-    """Indices of local maxima standing at least min_prominence above the lower of the two
-    minima that separate them from higher ground."""
-    out = []
-    for k in range(1, len(y) - 1):
-        if y[k] >= y[k - 1] and y[k] > y[k + 1]:
-            left = y[:k][::-1]
-            right = y[k + 1:]
-            lh = left[np.argmax(left > y[k])] if np.any(left > y[k]) else None
-            lm = np.min(left[:np.argmax(left > y[k])]) if lh is not None else np.min(left)
-            rm = np.min(right[:np.argmax(right > y[k])]) if np.any(right > y[k]) else np.min(right)
-            if y[k] - max(lm, rm) >= min_prominence:
-                out.append(k)
-    return out
+def test_peaks_counts_prominent_maxima_only():
+    x = np.linspace(0.0, 1.0, 201)
+    two = np.exp(-((x - 0.25) / 0.08) ** 2) + 0.9 * np.exp(-((x - 0.75) / 0.08) ** 2)
+    assert gf.peaks(two, 0.05) == [50, 150]
+    ripple = two + 0.01 * np.sin(2 * np.pi * 40 * x)             # ripple below the prominence
+    assert len(gf.peaks(ripple, 0.05)) == 2
+    assert gf.peaks(np.exp(-((x - 0.5) / 0.2) ** 2), 0.05) == [100]
 
 
 @NOT_YET
 def test_vertical_ground_reaction_has_two_peaks_per_stance(walk):
-    for a0, off, _ in walk["strides"]:
-        fy = walk["Fy"][a0:off]
-        smooth = np.convolve(fy, np.ones(20) / 20, mode="same")      # 10-ms moving average
-        p = peaks(smooth, min_prominence=0.05)
-        assert len(p) == 2, (len(p), np.round(smooth[p], 2))
-        assert p[0] < 0.5 * len(fy) < p[1]                            # loading peak, then push-off peak
+    for f in walk["features"]:
+        p = f["vgrf_peaks"]
+        assert len(p) == gf.VGRF_PEAKS, (len(p), np.round(f["vgrf_peak_values_bw"], 2))
+        assert p[0] < 0.5 * f["stance_samples"] < p[1]              # loading peak, then push-off peak
+        assert gf.feature_checks(f)["vgrf_two_peaks"]
 
 
 @NOT_YET
 def test_horizontal_ground_reaction_brakes_then_propels(walk):
-    for a0, off, _ in walk["strides"]:
-        fx = walk["Fx"][a0:off]
-        n = len(fx)
-        assert fx[: int(0.35 * n)].mean() < -0.02                      # braking (ground pushes back)
-        assert fx[int(0.65 * n):].mean() > 0.02                        # propulsion
+    for f in walk["features"]:
+        assert f["braking_bw"] < -gf.HORIZONTAL_MIN, f["braking_bw"]       # the ground pushes back
+        assert f["propulsion_bw"] > gf.HORIZONTAL_MIN, f["propulsion_bw"]  # then forward
+        assert gf.feature_checks(f)["braking_then_propulsion"]
 
 
 def test_ankle_push_off_valley(walk):
-    for a0, off, a1 in walk["strides"]:
-        ankle = walk["theta"][a0:a1, 0, 0]
-        k_min = int(np.argmin(ankle))
+    for f in walk["features"]:
         # the deepest plantarflexion comes around toe-off, well below the stance average
-        assert abs((a0 + k_min) - off) < 0.15 * (a1 - a0)
-        assert ankle[:off - a0].mean() - ankle[k_min] > np.radians(10)
+        assert f["push_off_from_toe_off"] < gf.PUSH_OFF_TIMING, f["push_off_from_toe_off"]
+        assert f["push_off_depth_rad"] > gf.PUSH_OFF_DEPTH, np.degrees(f["push_off_depth_rad"])
+        assert gf.feature_checks(f)["push_off_valley"] and gf.feature_misses(f)["push_off_valley"] == 0.0
 
 
 @NOT_YET
 def test_knee_flexes_a_little_in_early_stance_and_much_in_swing(walk):
-    for a0, off, a1 in walk["strides"]:
-        knee = walk["theta"][a0:a1, 0, 1]             # flexion negative
-        stance = knee[:off - a0]
-        early = stance[: int(0.4 * len(stance))]
-        swing = knee[off - a0:]
-        early_flexion = -early.min()
-        assert np.radians(3) < early_flexion < np.radians(30), np.degrees(early_flexion)
-        assert -swing.min() > np.radians(40), np.degrees(-swing.min())
+    for f in walk["features"]:
+        e = f["early_knee_flexion_rad"]
+        assert gf.EARLY_KNEE_MIN < e < gf.EARLY_KNEE_MAX, np.degrees(e)
+        assert f["swing_knee_flexion_rad"] > gf.SWING_KNEE_MIN, np.degrees(f["swing_knee_flexion_rad"])
 
 
 @NOT_YET
@@ -166,3 +142,27 @@ def test_the_supraspinal_loops_carry_the_walk(walk, normal_walking):
         s = summary_of(sim)
         sim.close()
         assert s["fell"] and s["fall_time_s"] < 0.5 * t_fit, (key, s["fall_time_s"], t_fit)
+
+
+def test_feature_checks_and_misses_on_a_made_up_stride():
+    """One stride of 1 s at 2 kHz: stance to 0.6 s; the vertical force has its two humps, the
+    horizontal one brakes by 0.1 BW then propels by 0.1 BW, the ankle's deepest plantarflexion
+    (-0.4 rad) is at toe-off, the knee flexes 0.1 rad early in stance and 1.0 rad in swing."""
+    dt, n, off = 0.0005, 2000, 1200
+    t = np.arange(n + 1) * dt
+    s = np.clip(t / (off * dt), 0.0, 1.0)
+    Fy = np.where(t < off * dt, 1.1 * np.exp(-((s - 0.25) / 0.2) ** 2) + 1.0 * np.exp(-((s - 0.75) / 0.2) ** 2), 0.0)
+    Fx = np.where(t < off * dt, -0.1 * np.sin(2 * np.pi * s), 0.0)
+    ankle = -0.4 * np.exp(-((t - off * dt) / 0.05) ** 2)
+    knee = np.where(t < off * dt, -0.1 * np.sin(np.pi * np.clip(t / 0.3, 0, 1)),
+                    -1.0 * np.sin(np.pi * (t - off * dt) / ((n - off) * dt)))
+    f = gf.stride_features(Fy, Fx, ankle, knee, dt, (0, off, n))
+    assert gf.feature_checks(f) == {k: True for k in gf.FEATURES}, f
+    assert gf.feature_misses(f) == {k: 0.0 for k in gf.FEATURES}
+    m = gf.feature_misses(gf.stride_features(Fy, -Fx, ankle, 0.0 * knee, dt, (0, off, n)))
+    # reversed horizontal force, straight knee: each misses by its shortfall
+    early, late = (-Fx[: int(0.35 * off)]).mean(), (-Fx[int(0.65 * off):off]).mean()
+    assert m["braking_then_propulsion"] == pytest.approx(early + gf.HORIZONTAL_MIN + gf.HORIZONTAL_MIN - late)
+    assert m["early_stance_knee"] == pytest.approx(gf.EARLY_KNEE_MIN)        # a straight knee
+    assert m["swing_knee"] == pytest.approx(gf.SWING_KNEE_MIN)
+    assert m["push_off_valley"] == 0.0 and m["vgrf_two_peaks"] == 0.0

@@ -149,3 +149,28 @@ def test_the_speed_weight_prices_each_m_per_s_away_from_the_target(normal_walkin
     assert c10 - c0 == pytest.approx(10.0 * gap) and c100 - c0 == pytest.approx(100.0 * gap) and gap > 0
     bad = run_cli("tune", "normal_walking", "--speed-weight", "-1", cwd=ROOT)
     assert bad.returncode == 2 and "--speed-weight" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_the_rms_feature_and_loop_weights_price_their_terms(normal_walking):
+    """rms_weight prices each degree of limit-cycle RMS; feature_weight the gait features' misses;
+    loop_weight the ablation runs' survival beyond half their time (the default walk falls
+    without either supraspinal loop, tests/test_gait.py, so its loop terms are 0)."""
+    from scbw_bringup.tune import LOOP_KEYS, evaluate, loop_terms
+
+    base, s = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
+    c_rms, _ = evaluate(normal_walking, 6.0, 1.2, rms_weight=3.0)
+    assert not s["fell"] and s["limit_cycle_rms_deg"] > 0
+    assert c_rms - base == pytest.approx(3.0 * s["limit_cycle_rms_deg"])
+    c_feat, sf = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, feature_weight=100.0)
+    misses = sf["features"]
+    assert set(misses) == {"vgrf_two_peaks", "braking_then_propulsion", "push_off_valley", "early_stance_knee",
+                           "swing_knee"}
+    assert misses["braking_then_propulsion"] > 0.05 and misses["swing_knee"] == 0.0   # docs/MODEL.md, Findings
+    assert c_feat - base == pytest.approx(100.0 * sum(misses.values()))
+    loops = loop_terms(normal_walking, 6.0)
+    assert set(loops) == set(LOOP_KEYS) and all(0.0 <= v <= 0.5 for v in loops.values())
+    stays_up = loop_terms(normal_walking, 0.3)              # nobody falls in 0.3 s: 0.5 each
+    assert stays_up == {k: 0.5 for k in LOOP_KEYS}
+    c_loop, sl = evaluate(normal_walking, 0.3, 1.2, loop_weight=7.0)
+    c_none, _ = evaluate(normal_walking, 0.3, 1.2)
+    assert c_loop - c_none == pytest.approx(7.0 * 1.0) and sl["loops"] == stays_up

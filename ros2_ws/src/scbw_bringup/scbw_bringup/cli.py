@@ -142,6 +142,15 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--timing-weight", type=non_negative_float, default=0.0,
                       help="weight of the timing term (heel strikes away from the end of the pattern "
                            "generator's FOW epoch, stance fraction away from the normative); 0 = off")
+    tune.add_argument("--rms-weight", type=non_negative_float, default=1.0,
+                      help="cost per degree of limit-cycle RMS (capped at 30 deg), for a run that does not fall "
+                           "(default 1)")
+    tune.add_argument("--feature-weight", type=non_negative_float, default=0.0,
+                      help="weight of the gait-feature term (BW, rad and stride fractions by which the last three "
+                           "right strides miss Section 3.1's features, as tests/test_gait.py asserts them); 0 = off")
+    tune.add_argument("--loop-weight", type=non_negative_float, default=0.0,
+                      help="weight of the loop term (the walk goes on for more than half of 15 s without u_d or "
+                           "without u_ves: two more runs per candidate); 0 = off")
     tune.add_argument("--start-perturbation", type=non_negative_float, default=0.0, metavar="RAD",
                       help="also run every candidate from three starts with one hip angle changed (right hip +RAD "
                            "and -RAD, left hip +RAD); "
@@ -262,8 +271,9 @@ def cmd_tune(args) -> int:
     from .tune import tune
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,
                 args.target_speed, args.out, workers=args.workers,
-                dt_halving=args.dt_halving, posture_weight=args.posture_weight, timing_weight=args.timing_weight,
-                start_perturbation=args.start_perturbation, speed_weight=args.speed_weight)
+                dt_halving=args.dt_halving, start_perturbation=args.start_perturbation,
+                posture_weight=args.posture_weight, timing_weight=args.timing_weight, speed_weight=args.speed_weight,
+                rms_weight=args.rms_weight, feature_weight=args.feature_weight, loop_weight=args.loop_weight)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

@@ -22,6 +22,10 @@ KNEE_STANCE_MAX = 0.35       # rad: normative stance knee flexion peaks near 20 
 TRUNK_PITCH_MAX = 0.15       # rad: an upright trunk leans less than ~9 deg
 LIMIT_MARGIN = 0.035         # rad: within 2 deg of the ankle range limit (A1) counts as resting on it
 DIVERGED_COST = 1e4          # a run that blew up numerically
+RMS_CAP_DEG = 30.0           # deg: the limit-cycle RMS counts up to this (a gait with no repeating stride)
+NO_STRIDE_MISS = 1.0         # each feature term of a run without a complete right stride
+LOOP_TEST_S = 15.0           # s: the ablation runs of loop_terms (tests/test_gait.py's walk)
+LOOP_KEYS = ("cerebrocerebellum.output_scale", "vestibulospinal.output_scale")   # u_d, u_ves (Eq. 25)
 
 
 def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
@@ -90,8 +94,42 @@ def hip_correlation(q: np.ndarray) -> float:
     return float(np.corrcoef(r, l)[0, 1])
 
 
+def feature_terms(params: Params, a: dict, weight: float) -> dict:
+    """By how much a run misses the paper's Section 3.1 gait features (gait_features.feature_misses),
+    each the mean over its last three right strides; a run with no complete stride misses each by
+    NO_STRIDE_MISS."""
+    from scbw_body.kinematics import leg_angles
+    from . import gait_features as gf
+
+    strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], weight, params.simulation.dt)
+    misses = [gf.feature_misses(f) for f in strides]
+    return {k: float(np.mean([m[k] for m in misses])) if misses else NO_STRIDE_MISS for k in gf.FEATURES}
+
+
+def loop_terms(params: Params, duration: float) -> dict:
+    """Whether the supraspinal loops carry the walk (Section 2.2.3; tests/test_gait.py): the run
+    repeated without the cerebro-cerebellar channel (u_d = 0) and without the vestibulospinal
+    reflex (u_ves = 0), for min(duration, LOOP_TEST_S). Each term is the fraction of that time the
+    ablated body stays up beyond half of it (0 when it falls in the first half, 0.5 when it never falls)."""
+    from .headless import Simulation
+
+    d = min(duration, LOOP_TEST_S)
+    out = {}
+    for key in LOOP_KEYS:
+        sim = Simulation(params.with_values({key: 0.0}, origin="tuning: a supraspinal loop switched off"),
+                         keep_muscles=False)
+        try:
+            sim.run(d)
+            t = sim.fall_time if sim.fell else d
+        finally:
+            sim.close()
+        out[key] = max(0.0, t / d - 0.5)
+    return out
+
+
 def evaluate(params: Params, duration: float, target_speed: float,
-             posture_weight: float = 0.0, timing_weight: float = 0.0, speed_weight: float = 10.0) -> tuple[float, dict]:
+             posture_weight: float = 0.0, timing_weight: float = 0.0, speed_weight: float = 10.0,
+             rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -99,11 +137,14 @@ def evaluate(params: Params, duration: float, target_speed: float,
            that follows one of the same foot (a walk, not hopping) + 10 x (1 + the correlation of the
            two hip angles: legs in antiphase) + 5 x each heel strike
            fewer than the pattern generator's two per cycle, less two, over the time walked
-         + for a run that does not fall: speed_weight x |mean speed - target| (m/s) + the limit-cycle RMS
-           (deg, capped at 30) + 10 x the stride period's relative mismatch with 1/f_PG
+         + for a run that does not fall: speed_weight x |mean speed - target| (m/s) + rms_weight x the
+           limit-cycle RMS (deg, capped at 30) + 10 x the stride period's relative mismatch with 1/f_PG
            (the gait should be entrained by the pattern generator) + 10 if strikes do not alternate
          + posture_weight x (knee_excess + trunk_excess (rad) + ankle_at_limit) of posture_terms
-         + timing_weight x (strike_phase_error (cycles) + stance_fraction_error) of timing_terms.
+         + timing_weight x (strike_phase_error (cycles) + stance_fraction_error) of timing_terms
+         + feature_weight x the sum of feature_terms (BW, rad and stride fractions short of Section 3.1's
+           gait features)
+         + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     """
     from .headless import Simulation
     from .run import summary_of
@@ -118,6 +159,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
+        if feature_weight:
+            s["features"] = feature_terms(params, a, sim.body.anth.total_mass * params.simulation.gravity)
     finally:
         sim.close()
     if s["diverged"]:
@@ -133,10 +176,15 @@ def evaluate(params: Params, duration: float, target_speed: float,
         cost += posture_weight * sum(s["posture"].values())
     if timing_weight:
         cost += timing_weight * sum(s["timing"].values())
+    if feature_weight:
+        cost += feature_weight * sum(s["features"].values())
+    if loop_weight:
+        s["loops"] = loop_terms(params, duration)
+        cost += loop_weight * sum(s["loops"].values())
     if not s["fell"]:
         cost += speed_weight * abs(s["mean_speed_mps"] - target_speed)
         rms = s["limit_cycle_rms_deg"]
-        cost += 30.0 if rms is None else min(rms, 30.0)
+        cost += rms_weight * (RMS_CAP_DEG if rms is None else min(rms, RMS_CAP_DEG))
         period = s["stride_period_s"]
         T_PG = 1.0 / params.pattern_generator.f_PG
         cost += 10.0 if period is None else 10.0 * min(abs(period - T_PG) / T_PG, 1.0)
@@ -157,8 +205,7 @@ def perturbed_starts(params: Params, delta: float) -> list[Params]:
 
 
 def evaluate_robust(params: Params, duration: float, target_speed: float, dt_halving: bool,
-                    posture_weight: float = 0.0, timing_weight: float = 0.0,
-                    start_perturbation: float = 0.0, speed_weight: float = 10.0) -> tuple[float, dict]:
+                    start_perturbation: float = 0.0, **weights) -> tuple[float, dict]:
     """evaluate(), made to count what a gait is rather than what one run happened to do.
 
     With dt_halving, also at half the physics step, and the worse of the two counts (a gait that
@@ -168,13 +215,15 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     to walk long from one start (a 1e-4-rad change of a hip angle halves the default's walk,
     docs/MODEL.md), so the mean rewards gaits that walk from every start. The summary is the
     one of Appendix C's start, with its cost ("cost_nominal_start") and "perturbed_starts": the
-    other starts' costs and fall times."""
+    other starts' costs and fall times. `weights`: evaluate()'s keyword weights; the loop term is
+    computed on Appendix C's start only (at dt), and added to the mean."""
+    loop_weight = weights.pop("loop_weight", 0.0)
     runs = []
     for p in perturbed_starts(params, start_perturbation):
-        cost, s = evaluate(p, duration, target_speed, posture_weight, timing_weight, speed_weight)
+        cost, s = evaluate(p, duration, target_speed, **weights)
         if dt_halving and cost < DIVERGED_COST:
             half = p.with_values({"simulation.dt": p.simulation.dt / 2.0}, origin="tuning candidate at dt/2")
-            cost2, s2 = evaluate(half, duration, target_speed, posture_weight, timing_weight, speed_weight)
+            cost2, s2 = evaluate(half, duration, target_speed, **weights)
             s = dict(s, dt_half=s2)
             cost = max(cost, cost2)
         runs.append((cost, s))
@@ -183,21 +232,27 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
         s = dict(s, cost_nominal_start=cost,
                  perturbed_starts=[{"cost": c, "fall_time_s": x["fall_time_s"]} for c, x in runs[1:]])
         cost = sum(c for c, _ in runs) / len(runs)
+    if loop_weight and cost < DIVERGED_COST:
+        s = dict(s, loops=loop_terms(params, duration))
+        cost += loop_weight * sum(s["loops"].values())
     return cost, s
 
 
 def _worker(args):
-    params, changes, duration, target, dt_halving, posture_weight, timing_weight, start_perturbation, speed_weight = args
+    params, changes, duration, target, dt_halving, start_perturbation, weights = args
     try:
         return evaluate_robust(params.with_values(changes, origin="tuning candidate"), duration, target, dt_halving,
-                               posture_weight, timing_weight, start_perturbation, speed_weight)
+                               start_perturbation, **weights)
     except Exception as exc:  # a candidate that breaks the simulation is simply a bad candidate
         return 1e6, {"error": repr(exc)}
 
 
 def tune(params: Params, duration: float, generations: int, popsize: int, sigma0: float, seed: int,
-         target_speed: float, out: Path, workers: int = 2, dt_halving: bool = False, posture_weight: float = 0.0,
-         timing_weight: float = 0.0, start_perturbation: float = 0.0, speed_weight: float = 10.0, log=print) -> dict:
+         target_speed: float, out: Path, workers: int = 2, dt_halving: bool = False,
+         start_perturbation: float = 0.0, log=print, **weights) -> dict:
+    """CMA-ES over the scenario's [free] parameters (each mapped to [0, 1], log-scaled when its
+    range spans a factor of 20 or more); every candidate is evaluate_robust(..., **weights).
+    The best so far is written to `out` after every generation."""
     import cma
 
     names = list(params.free)
@@ -222,8 +277,8 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
         for gen in range(generations):
             zs = es.ask()
             cands = [dict(zip(names, to_x(z).tolist())) for z in zs]
-            results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, posture_weight, timing_weight,
-                                          start_perturbation, speed_weight) for c in cands])
+            results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, start_perturbation, weights)
+                                         for c in cands])
             costs = [r[0] for r in results]
             es.tell(zs, costs)
             i = int(np.argmin(costs))

@@ -1,0 +1,135 @@
+"""The gait features of the paper's Section 3.1, measured per stride of the right leg.
+
+The walking issue's acceptance 2 asks for: a vertical ground reaction with two peaks per stance
+(loading, then push-off), a horizontal one that brakes then propels, an ankle push-off
+plantarflexion valley, small knee flexion in early stance and large knee flexion in swing.
+tests/test_gait.py asserts these thresholds on a fresh run, and the tuner's feature term
+(tune.evaluate, feature_weight) penalises by how much a run misses them: one implementation of
+each feature for both. Forces are in body weights (BW), angles in rad, times in samples.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import gait
+
+# --- thresholds of acceptance 2 (walking issue), as tests/test_gait.py asserts them ---
+VGRF_SMOOTH_S = 0.010          # s: moving average before peaks are counted (the contact model's ripple)
+VGRF_PEAK_PROMINENCE = 0.05    # BW: a peak stands this far above the valleys around it
+VGRF_PEAKS = 2                 # loading peak in the first half of stance, push-off peak in the second
+BRAKING_FRACTION = 0.35        # of stance: the early part, where the ground pushes back
+PROPULSION_FRACTION = 0.65     # of stance: the late part starts here, where it pushes forward
+HORIZONTAL_MIN = 0.02          # BW: mean |F_x| of braking and of propulsion
+PUSH_OFF_TIMING = 0.15         # of the stride: the deepest plantarflexion is this close to toe-off
+PUSH_OFF_DEPTH = np.radians(10.0)      # rad: below the stance mean of the ankle angle
+EARLY_STANCE_FRACTION = 0.4    # of stance: where the loading-response knee flexion is looked for
+EARLY_KNEE_MIN = np.radians(3.0)       # rad: the early-stance knee flexion lies between these two
+EARLY_KNEE_MAX = np.radians(30.0)
+SWING_KNEE_MIN = np.radians(40.0)      # rad: swing knee flexion exceeds this
+EXTRA_PEAK_MISS = 0.1          # BW-equivalent miss per vertical peak more or fewer than two (tuner only)
+FEATURES = ("vgrf_two_peaks", "braking_then_propulsion", "push_off_valley", "early_stance_knee", "swing_knee")
+
+
+def right_strides(grf_y: np.ndarray, dt: float, last: int = 3) -> list[tuple[int, int, int]]:
+    """The last `last` right strides as sample indices (heel strike, toe-off, next heel strike);
+    a stride counts only when the foot leaves the ground once between the two strikes."""
+    from scbw_body.ground import contact_signal
+
+    strikes = gait.foot_strikes((grf_y[:, 0] > 0).astype(float), dt)
+    offs = gait.foot_offs(contact_signal(grf_y[:, 0], grf_y[:, 1]), dt)
+    strides = []
+    for a0, a1 in zip(strikes[:-1], strikes[1:]):
+        o = offs[(offs > a0) & (offs < a1)]
+        if len(o) == 1:
+            strides.append((int(a0), int(o[0]), int(a1)))
+    return strides[-last:] if last else strides
+
+
+def peaks(y: np.ndarray, min_prominence: float) -> list[int]:
+    """Indices of local maxima standing at least min_prominence above the lower of the two
+    minima that separate them from higher ground."""
+    out = []
+    for k in range(1, len(y) - 1):
+        if y[k] >= y[k - 1] and y[k] > y[k + 1]:
+            left = y[:k][::-1]
+            right = y[k + 1:]
+            lh = left[np.argmax(left > y[k])] if np.any(left > y[k]) else None
+            lm = np.min(left[:np.argmax(left > y[k])]) if lh is not None else np.min(left)
+            rm = np.min(right[:np.argmax(right > y[k])]) if np.any(right > y[k]) else np.min(right)
+            if y[k] - max(lm, rm) >= min_prominence:
+                out.append(k)
+    return out
+
+
+def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.ndarray, dt: float,
+                    stride: tuple[int, int, int]) -> dict:
+    """One right stride's Section 3.1 features. Fy, Fx: the right foot's ground reaction (BW),
+    ankle, knee: its joint angles (rad; knee flexion negative), over the whole run; stride:
+    (heel strike, toe-off, next strike) sample indices.
+    Returns vgrf_peaks (indices into stance), braking_bw / propulsion_bw (mean F_x of the early /
+    late stance), push_off_from_toe_off (|deepest plantarflexion - toe-off| / stride),
+    push_off_depth_rad, early_knee_flexion_rad, swing_knee_flexion_rad."""
+    a0, off, a1 = stride
+    fy = Fy[a0:off]
+    width = max(1, int(round(VGRF_SMOOTH_S / dt)))
+    smooth = np.convolve(fy, np.ones(width) / width, mode="same")
+    fx = Fx[a0:off]
+    n = len(fx)
+    ank = ankle[a0:a1]
+    k_min = int(np.argmin(ank))
+    stance_knee = knee[a0:off]
+    return {
+        "vgrf_peaks": peaks(smooth, VGRF_PEAK_PROMINENCE),
+        "vgrf_peak_values_bw": [float(smooth[k]) for k in peaks(smooth, VGRF_PEAK_PROMINENCE)],
+        "stance_samples": n,
+        "braking_bw": float(fx[: int(BRAKING_FRACTION * n)].mean()),
+        "propulsion_bw": float(fx[int(PROPULSION_FRACTION * n):].mean()),
+        "push_off_from_toe_off": abs((a0 + k_min) - off) / (a1 - a0),
+        "push_off_depth_rad": float(ank[:off - a0].mean() - ank[k_min]),
+        "early_knee_flexion_rad": float(-stance_knee[: int(EARLY_STANCE_FRACTION * n)].min()),
+        "swing_knee_flexion_rad": float(-knee[off:a1].min()),
+    }
+
+
+def feature_checks(f: dict) -> dict:
+    """Whether one stride's features (stride_features) meet acceptance 2: a bool per feature."""
+    p, n = f["vgrf_peaks"], f["stance_samples"]
+    return {
+        "vgrf_two_peaks": len(p) == VGRF_PEAKS and p[0] < 0.5 * n < p[1],
+        "braking_then_propulsion": f["braking_bw"] < -HORIZONTAL_MIN and f["propulsion_bw"] > HORIZONTAL_MIN,
+        "push_off_valley": f["push_off_from_toe_off"] < PUSH_OFF_TIMING and f["push_off_depth_rad"] > PUSH_OFF_DEPTH,
+        "early_stance_knee": EARLY_KNEE_MIN < f["early_knee_flexion_rad"] < EARLY_KNEE_MAX,
+        "swing_knee": f["swing_knee_flexion_rad"] > SWING_KNEE_MIN,
+    }
+
+
+def feature_misses(f: dict) -> dict:
+    """By how much one stride's features miss acceptance 2, per feature, 0 when met: the tuner's
+    feature term. vgrf: EXTRA_PEAK_MISS per peak more or fewer than two, plus, with two peaks,
+    the fraction of stance by which each is on the wrong side of mid-stance; horizontal: BW short
+    of braking and of propulsion; push-off: stride fraction beyond PUSH_OFF_TIMING plus rad short
+    of PUSH_OFF_DEPTH; knee: rad outside the early-stance band, rad short of swing flexion."""
+    p, n = f["vgrf_peaks"], f["stance_samples"]
+    vgrf = EXTRA_PEAK_MISS * abs(len(p) - VGRF_PEAKS)
+    if len(p) == VGRF_PEAKS:
+        vgrf += max(0.0, p[0] / n - 0.5) + max(0.0, 0.5 - p[1] / n)
+    early = f["early_knee_flexion_rad"]
+    return {
+        "vgrf_two_peaks": vgrf,
+        "braking_then_propulsion": max(0.0, f["braking_bw"] + HORIZONTAL_MIN)
+                                   + max(0.0, HORIZONTAL_MIN - f["propulsion_bw"]),
+        "push_off_valley": max(0.0, f["push_off_from_toe_off"] - PUSH_OFF_TIMING)
+                           + max(0.0, PUSH_OFF_DEPTH - f["push_off_depth_rad"]),
+        "early_stance_knee": max(0.0, EARLY_KNEE_MIN - early) + max(0.0, early - EARLY_KNEE_MAX),
+        "swing_knee": max(0.0, SWING_KNEE_MIN - f["swing_knee_flexion_rad"]),
+    }
+
+
+def run_features(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight: float, dt: float,
+                 last: int = 3) -> list[dict]:
+    """stride_features of the last `last` right strides of a run. theta: (n, 2, 3) leg angles
+    [ankle, knee, hip]; grf_x, grf_y: (n, 4) heel/toe ground reactions [R heel, R toe, L heel,
+    L toe] (N); weight: body weight (N)."""
+    Fy = (grf_y[:, 0] + grf_y[:, 1]) / weight
+    Fx = (grf_x[:, 0] + grf_x[:, 1]) / weight
+    return [stride_features(Fy, Fx, theta[:, 0, 0], theta[:, 0, 1], dt, s) for s in right_strides(grf_y, dt, last)]

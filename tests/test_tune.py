@@ -153,8 +153,8 @@ def test_the_speed_weight_prices_each_m_per_s_away_from_the_target(normal_walkin
 
 def test_the_rms_feature_and_loop_weights_price_their_terms(normal_walking):
     """rms_weight prices each degree of limit-cycle RMS; feature_weight the gait features' misses;
-    loop_weight the ablation runs' survival beyond half their time (the default walk falls
-    without either supraspinal loop, tests/test_gait.py, so its loop terms are 0)."""
+    loop_weight the ablation runs' survival beyond half their time: 0 for a body that falls in
+    the first half either way, 0.5 each for one that stands to the end."""
     from scbw_bringup.tune import LOOP_KEYS, evaluate, loop_terms
 
     base, s = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
@@ -167,8 +167,8 @@ def test_the_rms_feature_and_loop_weights_price_their_terms(normal_walking):
                            "swing_knee"}
     assert misses["braking_then_propulsion"] > 0.05 and misses["swing_knee"] == 0.0   # docs/MODEL.md, Findings
     assert c_feat - base == pytest.approx(100.0 * sum(misses.values()))
-    loops = loop_terms(normal_walking, 6.0)
-    assert set(loops) == set(LOOP_KEYS) and all(0.0 <= v <= 0.5 for v in loops.values())
+    collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
+    assert loop_terms(collapsing, 6.0) == {k: 0.0 for k in LOOP_KEYS}
     stays_up = loop_terms(normal_walking, 0.3)              # nobody falls in 0.3 s: 0.5 each
     assert stays_up == {k: 0.5 for k in LOOP_KEYS}
     c_loop, sl = evaluate(normal_walking, 0.3, 1.2, loop_weight=7.0)

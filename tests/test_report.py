@@ -90,11 +90,19 @@ def test_metrics_of_a_gait_with_known_answers(tmp_path, params):
     assert m["limit_cycle_rms_deg"] == pytest.approx(0.0, abs=0.05)
     assert m["convergence_time_s"] == pytest.approx(hs[0], abs=DT)
     assert m["grf_bw"]["vertical_first_peak"] > 0.95 and m["grf_bw"]["horizontal_braking_peak"] < -0.05
+    # Section 3.1's features: the made-up stance brakes then propels (-0.1 BW cos) with one vertical hump;
+    # the body moves at 1.25 m/s with its joints still in q-rates (qd has the hip's x only)
+    feats = m["gait_features"]
+    assert feats["strides"] == 5
+    assert feats["fraction_of_strides_with"]["braking_then_propulsion"] == 1.0
+    assert feats["fraction_of_strides_with"]["vgrf_two_peaks"] == 0.0
+    assert feats["heel_strike_velocity_mps"] == pytest.approx([1.25, 0.0], abs=1e-9)
     for f in ("stick_figure.png", "phase_planes.png", "joint_angles.png", "activations.png", "ground_reaction.png",
               "pulses.png", "index.html", "metrics.json"):
         assert (tmp_path / "rep" / f).stat().st_size > 1000, f
     html = (tmp_path / "rep" / "index.html").read_text()
     assert all(f'src="{f}"' in html for f in m["figures"]) and "synthetic" in html
+    assert "Section 3.1 gait features" in html and "braking_then_propulsion" in html
 
 
 def test_shifted_joint_curves_lower_the_correlation_and_compare_measures_the_difference(tmp_path, params):

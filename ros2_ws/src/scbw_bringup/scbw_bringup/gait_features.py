@@ -126,10 +126,20 @@ def feature_misses(f: dict) -> dict:
 
 
 def run_features(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight: float, dt: float,
-                 last: int = 3) -> list[dict]:
+                 last: int = 3, kinematics=None, q=None, qd=None) -> list[dict]:
     """stride_features of the last `last` right strides of a run. theta: (n, 2, 3) leg angles
     [ankle, knee, hip]; grf_x, grf_y: (n, 4) heel/toe ground reactions [R heel, R toe, L heel,
-    L toe] (N); weight: body weight (N)."""
+    L toe] (N); weight: body weight (N). With `kinematics` (scbw_body.kinematics.PlanarKinematics)
+    and the run's q, qd, each stride also has heel_strike_velocity_mps: the right heel's
+    [horizontal, vertical] velocity at its strike (m/s; a heel landing while the leg retracts
+    faster than the body moves has a negative horizontal velocity, docs/MODEL.md, Findings)."""
     Fy = (grf_y[:, 0] + grf_y[:, 1]) / weight
     Fx = (grf_x[:, 0] + grf_x[:, 1]) / weight
-    return [stride_features(Fy, Fx, theta[:, 0, 0], theta[:, 0, 1], dt, s) for s in right_strides(grf_y, dt, last)]
+    out = []
+    for s in right_strides(grf_y, dt, last):
+        f = stride_features(Fy, Fx, theta[:, 0, 0], theta[:, 0, 1], dt, s)
+        if kinematics is not None:
+            _, vel, _ = kinematics.contact_points(q[s[0]], qd[s[0]])
+            f["heel_strike_velocity_mps"] = [float(vel[0, 0]), float(vel[0, 1])]
+        out.append(f)
+    return out

@@ -296,12 +296,32 @@ def metrics(run: Run, last: int = 5, speed_override: str | None = None) -> dict:
     else:
         m["grf_bw"] = None
     theta = leg_angles(run.q)
+    m["gait_features"] = section_3_1_features(run, theta, last)
     m["limit_cycle_rms_deg"] = gait.limit_cycle_rms_deg(theta, ev.strikes[0])
     m["convergence_time_s"] = convergence_time(run, ev)
     ce = cycle_events(speed)
     m["normative_stance_fraction"] = ce.get("Ipsilateral Foot Off [% cycle]")
     m["normative_double_support_fraction"] = ce.get("Double Support [% cycle]")
     return m
+
+
+def section_3_1_features(run: Run, theta: np.ndarray, last: int) -> dict | None:
+    """The paper's Section 3.1 gait features over the last `last` right strides, measured as
+    tests/test_gait.py measures them (gait_features): for each feature the fraction of those
+    strides that have it, and the right heel's mean velocity at its strikes (m/s); None without
+    a complete stride."""
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics
+    from . import gait_features as gf
+
+    feats = gf.run_features(theta, run.grf_x, run.grf_y, run.weight, run.dt, last,
+                            PlanarKinematics(from_params(run.params)), run.q, run.qd)
+    if not feats:
+        return None
+    checks = [gf.feature_checks(f) for f in feats]
+    return {"strides": len(feats),
+            "fraction_of_strides_with": {k: float(np.mean([c[k] for c in checks])) for k in gf.FEATURES},
+            "heel_strike_velocity_mps": np.mean([f["heel_strike_velocity_mps"] for f in feats], axis=0).tolist()}
 
 
 def compare_metrics(a: Run, b: Run) -> dict:
@@ -545,6 +565,12 @@ def write_index(out_dir: Path, run: Run, m: dict, figs) -> None:
                      for j, v in m["joints_vs_normative"].items())
     grf = "".join(f"<tr><td>{k}</td><td>{fmt(v) if not isinstance(v, list) else ', '.join(fmt(x) for x in v)}</td></tr>"
                   for k, v in (m["grf_bw"] or {}).items())
+    gf = m.get("gait_features") or {}
+    feats = "".join(f"<tr><td>{html.escape(k)}</td><td>{fmt(v)}</td></tr>"
+                    for k, v in gf.get("fraction_of_strides_with", {}).items())
+    if gf:
+        feats += (f"<tr><td>heel velocity at strike, m/s (horizontal, vertical)</td>"
+                  f"<td>{', '.join(fmt(x) for x in gf['heel_strike_velocity_mps'])}</td></tr>")
     params = html.escape(json.dumps(run.params.as_dict(), indent=1))
     imgs = "".join(f'<figure><img src="{f.name}" alt="{f.stem}"><figcaption>{f.stem}</figcaption></figure>'
                    for f in figs)
@@ -562,6 +588,8 @@ Normative data: Schwartz et al. (2008), speed class {html.escape(m['normative_sp
 <h2>Agreement with normative data (right leg, mean of the last strides)</h2>
 <table><tr><td>joint</td><td>correlation</td><td>RMS (deg)</td></tr>{joints}</table>
 <h2>Ground reaction force (body weights)</h2><table>{grf}</table>
+<h2>Section 3.1 gait features (fraction of the last right strides that have each, as tests/test_gait.py asserts them)</h2>
+<table>{feats}</table>
 <h2>Figures</h2>{imgs}
 <h2>Parameters</h2><pre>{params}</pre>
 </body></html>

@@ -38,6 +38,17 @@ def foot_offs(R_t: np.ndarray, dt: float, min_swing_s: float = MIN_SWING_S) -> n
     return np.array(offs, dtype=int)
 
 
+def complete_strides(strikes: np.ndarray, offs: np.ndarray) -> list[tuple[int, int, int]]:
+    """(strike, toe-off, next strike) sample indices of each complete stride of one leg: two
+    consecutive strikes with exactly one toe-off between them."""
+    out = []
+    for a, b in zip(strikes[:-1], strikes[1:]):
+        mid = offs[(offs > a) & (offs < b)]
+        if len(mid) == 1:
+            out.append((int(a), int(mid[0]), int(b)))
+    return out
+
+
 def strikes_alternate(right: np.ndarray, left: np.ndarray) -> bool:
     """True when right and left foot-strikes strictly alternate in time."""
     events = sorted([(int(k), 0) for k in right] + [(int(k), 1) for k in left])

@@ -37,11 +37,7 @@ def right_strides(grf_y: np.ndarray, dt: float, last: int = 3) -> list[tuple[int
 
     strikes = gait.foot_strikes((grf_y[:, 0] > 0).astype(float), dt)
     offs = gait.foot_offs(contact_signal(grf_y[:, 0], grf_y[:, 1]), dt)
-    strides = []
-    for a0, a1 in zip(strikes[:-1], strikes[1:]):
-        o = offs[(offs > a0) & (offs < a1)]
-        if len(o) == 1:
-            strides.append((int(a0), int(o[0]), int(a1)))
+    strides = gait.complete_strides(strikes, offs)
     return strides[-last:] if last else strides
 
 
@@ -78,9 +74,10 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     ank = ankle[a0:a1]
     k_min = int(np.argmin(ank))
     stance_knee = knee[a0:off]
+    p = peaks(smooth, VGRF_PEAK_PROMINENCE)
     return {
-        "vgrf_peaks": peaks(smooth, VGRF_PEAK_PROMINENCE),
-        "vgrf_peak_values_bw": [float(smooth[k]) for k in peaks(smooth, VGRF_PEAK_PROMINENCE)],
+        "vgrf_peaks": p,
+        "vgrf_peak_values_bw": [float(smooth[k]) for k in p],
         "stance_samples": n,
         "braking_bw": float(fx[: int(BRAKING_FRACTION * n)].mean()),
         "propulsion_bw": float(fx[int(PROPULSION_FRACTION * n):].mean()),

@@ -195,14 +195,8 @@ def events(run: Run) -> Events:
 
 
 def strides(ev: Events, leg: int = 0):
-    """(strike, toe-off, next strike) of each complete stride of a leg."""
-    out = []
-    s, o = ev.strikes[leg], ev.offs[leg]
-    for a, b in zip(s[:-1], s[1:]):
-        mid = o[(o > a) & (o < b)]
-        if len(mid) == 1:
-            out.append((int(a), int(mid[0]), int(b)))
-    return out
+    """(strike, toe-off, next strike) of each complete stride of a leg (gait.complete_strides)."""
+    return gait.complete_strides(ev.strikes[leg], ev.offs[leg])
 
 
 def normalised(signal: np.ndarray, a: int, b: int, pct=np.linspace(0, 100, 51)) -> np.ndarray:

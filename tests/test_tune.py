@@ -151,10 +151,11 @@ def test_the_speed_weight_prices_each_m_per_s_away_from_the_target(normal_walkin
     assert bad.returncode == 2 and "--speed-weight" in bad.stderr and "Traceback" not in bad.stderr
 
 
-def test_the_rms_feature_and_loop_weights_price_their_terms(normal_walking):
+def test_the_rms_feature_normative_and_loop_weights_price_their_terms(normal_walking):
     """rms_weight prices each degree of limit-cycle RMS; feature_weight the gait features' misses;
-    loop_weight the ablation runs' survival beyond half their time: 0 for a body that falls in
-    the first half either way, 0.5 each for one that stands to the end."""
+    normative_weight the RMS from the normative gait cycle; loop_weight the ablation runs' survival
+    beyond half their time: 0 for a body that falls in the first half either way, 0.5 each for
+    one that stands to the end."""
     from scbw_bringup.tune import LOOP_KEYS, evaluate, loop_terms
 
     base, s = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
@@ -167,6 +168,9 @@ def test_the_rms_feature_and_loop_weights_price_their_terms(normal_walking):
                            "swing_knee"}
     assert misses["braking_then_propulsion"] > 0.05 and misses["swing_knee"] == 0.0   # docs/MODEL.md, Findings
     assert c_feat - base == pytest.approx(100.0 * sum(misses.values()))
+    c_norm, sn = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, normative_weight=50.0)
+    assert set(sn["normative"]) == {"grf_bw", "joints_rad"} and min(sn["normative"].values()) > 0.1
+    assert c_norm - base == pytest.approx(50.0 * sum(sn["normative"].values()))
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
     assert loop_terms(collapsing, 6.0) == {k: 0.0 for k in LOOP_KEYS}
     stays_up = loop_terms(normal_walking, 0.3)              # nobody falls in 0.3 s: 0.5 each
@@ -174,3 +178,36 @@ def test_the_rms_feature_and_loop_weights_price_their_terms(normal_walking):
     c_loop, sl = evaluate(normal_walking, 0.3, 1.2, loop_weight=7.0)
     c_none, _ = evaluate(normal_walking, 0.3, 1.2)
     assert c_loop - c_none == pytest.approx(7.0 * 1.0) and sl["loops"] == stays_up
+
+
+def test_the_normative_term_is_the_rms_from_the_normative_gait_cycle(normal_walking):
+    """normative_terms on made-up strides with known answers: a right foot whose ground reaction is
+    data/normative's mean curve misses it by almost nothing; the same without its horizontal force
+    misses it by that curve's RMS over the two curves; a body standing still with every joint at 0
+    misses the joints by the normative curves' own RMS."""
+    from scbw_bringup.report import leg_length, normative_band, normative_joint, speed_class
+    from scbw_bringup.tune import NO_STRIDE_MISS, normative_terms
+
+    dt = normal_walking.simulation.dt
+    weight = 700.0
+    speed = speed_class(1.2, leg_length(normal_walking))
+    pct, _, _, vertical = normative_band("ground_reaction_forces.csv", "Vertical", speed)
+    _, _, _, horizontal = normative_band("ground_reaction_forces.csv", "Anterior/Posterior", speed)
+    n_stride, strides = 1540, 5
+    phase = (np.arange(n_stride * strides + 1) % n_stride) / n_stride * 100.0
+    fy = weight * np.interp(phase, pct, vertical)
+    stance = (phase > 0.0) & (phase < 60.0)                 # the heel loaded from strike to foot-off
+    grf_y = np.zeros((len(phase), 4))
+    grf_y[:, 0] = np.where(stance, np.clip(fy, 1.0, None), 0.0)
+    grf_x = np.zeros_like(grf_y)
+    grf_x[:, 0] = np.where(stance, weight * np.interp(phase, pct, horizontal), 0.0)
+    a = {"grf_y": grf_y, "grf_x": grf_x, "q": np.zeros((len(phase), 9))}
+    t = normative_terms(normal_walking, a, weight, 1.2)
+    assert t["grf_bw"] < 0.02
+    joints = [np.radians(normative_joint(j, speed)[3]) for j in ("hip", "knee", "ankle")]
+    assert t["joints_rad"] == pytest.approx(np.sqrt(np.mean(np.square(joints))), rel=1e-9)
+    a["grf_x"] = np.zeros_like(grf_x)
+    no_x = normative_terms(normal_walking, a, weight, 1.2)["grf_bw"]
+    assert no_x == pytest.approx(np.sqrt(np.mean(np.square(horizontal)) / 2.0), abs=0.005) and no_x > 0.04
+    a["grf_y"] = np.zeros_like(grf_y)                       # no stride at all
+    assert normative_terms(normal_walking, a, weight, 1.2) == {"grf_bw": NO_STRIDE_MISS, "joints_rad": NO_STRIDE_MISS}

@@ -68,13 +68,19 @@ class Run:
         return a.m_t * float(np.sum(a.mass_fraction * np.array([1, 2, 2, 2]))) * g
 
     def clinical(self) -> np.ndarray:
-        """(n, 2, 3) [hip, knee, ankle] of [right, left] in clinical degrees."""
-        theta = leg_angles(self.q)                             # Eq. 18 angles [ankle, knee, hip]
-        out = np.empty_like(theta)
-        out[..., 0] = theta[..., 2] - self.q[:, 2, None]         # thigh flexion from vertical
-        out[..., 1] = -theta[..., 1]                             # knee flexion
-        out[..., 2] = theta[..., 0]                              # dorsiflexion
-        return np.degrees(out)
+        """(n, 2, 3) [hip, knee, ankle] of [right, left] in clinical degrees (clinical_angles)."""
+        return clinical_angles(self.q)
+
+
+def clinical_angles(q: np.ndarray) -> np.ndarray:
+    """(n, 2, 3) [hip, knee, ankle] of [right, left] in clinical degrees, as the normative data
+    give them: thigh flexion from vertical, knee flexion, ankle dorsiflexion; q: (n, 9) generalised coordinates."""
+    theta = leg_angles(q)                                  # Eq. 18 angles [ankle, knee, hip]
+    out = np.empty_like(theta)
+    out[..., 0] = theta[..., 2] - q[:, 2, None]            # thigh flexion from vertical
+    out[..., 1] = -theta[..., 1]                           # knee flexion
+    out[..., 2] = theta[..., 0]                            # dorsiflexion
+    return np.degrees(out)
 
 
 def load_run(path: str | Path) -> Run:

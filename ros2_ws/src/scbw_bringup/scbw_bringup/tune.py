@@ -106,6 +106,32 @@ def feature_terms(params: Params, a: dict, weight: float) -> dict:
     return {k: float(np.mean([m[k] for m in misses])) if misses else NO_STRIDE_MISS for k in gf.FEATURES}
 
 
+def normative_terms(params: Params, a: dict, weight: float, target_speed: float) -> dict:
+    """How far a run's mean right-leg gait cycle lies from the normative one (data/normative, the
+    speed class of target_speed), as Fig. 4c and 4e compare them: a tracking term in the manner of
+    SCONE's, continuous where the feature term (feature_terms) jumps. Each is an RMS over the
+    cycle's 51 points (heel strike to heel strike) of the mean of the last three right strides:
+    grf_bw = of the vertical and the horizontal ground reaction together (BW), joints_rad = of the
+    hip, knee and ankle angles together (rad, clinical convention as scbw report compares them).
+    A run with no complete stride misses each by NO_STRIDE_MISS."""
+    from . import gait_features as gf
+    from .report import JOINTS, clinical_angles, leg_length, mean_cycle, normative_band, normative_joint, speed_class
+
+    strides = gf.right_strides(a["grf_y"], params.simulation.dt, 3)
+    if not strides:
+        return {"grf_bw": NO_STRIDE_MISS, "joints_rad": NO_STRIDE_MISS}
+    speed = speed_class(target_speed, leg_length(params))
+    grf = {"Vertical": a["grf_y"], "Anterior/Posterior": a["grf_x"]}
+    grf_err = [mean_cycle((f[:, 0] + f[:, 1]) / weight, strides) - normative_band("ground_reaction_forces.csv", label,
+                                                                                    speed)[3]
+               for label, f in grf.items()]
+    clin = clinical_angles(a["q"])
+    joint_err = [np.radians(mean_cycle(clin[:, 0, j], strides) - normative_joint(joint, speed)[3])
+                 for j, joint in enumerate(JOINTS)]
+    return {"grf_bw": float(np.sqrt(np.mean(np.square(grf_err)))),
+            "joints_rad": float(np.sqrt(np.mean(np.square(joint_err))))}
+
+
 def loop_terms(params: Params, duration: float) -> dict:
     """Whether the supraspinal loops carry the walk (Section 2.2.3; tests/test_gait.py): the run
     repeated without the cerebro-cerebellar channel (u_d = 0) and without the vestibulospinal
@@ -129,7 +155,8 @@ def loop_terms(params: Params, duration: float) -> dict:
 
 def evaluate(params: Params, duration: float, target_speed: float,
              posture_weight: float = 0.0, timing_weight: float = 0.0, speed_weight: float = 10.0,
-             rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0) -> tuple[float, dict]:
+             rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0,
+             normative_weight: float = 0.0) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -144,6 +171,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + timing_weight x (strike_phase_error (cycles) + stance_fraction_error) of timing_terms
          + feature_weight x the sum of feature_terms (BW, rad and stride fractions short of Section 3.1's
            gait features)
+         + normative_weight x the sum of normative_terms (BW and rad of RMS from the normative gait cycle)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     """
     from .headless import Simulation
@@ -161,6 +189,9 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
         if feature_weight:
             s["features"] = feature_terms(params, a, sim.body.anth.total_mass * params.simulation.gravity)
+        if normative_weight:
+            s["normative"] = normative_terms(params, a, sim.body.anth.total_mass * params.simulation.gravity,
+                                             target_speed)
     finally:
         sim.close()
     if s["diverged"]:
@@ -178,6 +209,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         cost += timing_weight * sum(s["timing"].values())
     if feature_weight:
         cost += feature_weight * sum(s["features"].values())
+    if normative_weight:
+        cost += normative_weight * sum(s["normative"].values())
     if loop_weight:
         s["loops"] = loop_terms(params, duration)
         cost += loop_weight * sum(s["loops"].values())

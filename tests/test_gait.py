@@ -170,3 +170,7 @@ def test_feature_checks_and_misses_on_a_made_up_stride():
     assert m["early_stance_knee"] == pytest.approx(gf.EARLY_KNEE_MIN)        # a straight knee
     assert m["swing_knee"] == pytest.approx(gf.SWING_KNEE_MIN)
     assert m["push_off_valley"] == 0.0 and m["vgrf_two_peaks"] == 0.0
+    # a touch-and-go of two samples (a tuning candidate that stumbles) still gives finite misses
+    brief = gf.stride_features(Fy, Fx, ankle, knee, dt, (0, 2, n))
+    assert brief["braking_bw"] == pytest.approx(Fx[0]) and brief["early_knee_flexion_rad"] == pytest.approx(-knee[0])
+    assert all(np.isfinite(v) for v in gf.feature_misses(brief).values())

@@ -211,3 +211,14 @@ def test_the_normative_term_is_the_rms_from_the_normative_gait_cycle(normal_walk
     assert no_x == pytest.approx(np.sqrt(np.mean(np.square(horizontal)) / 2.0), abs=0.005) and no_x > 0.04
     a["grf_y"] = np.zeros_like(grf_y)                       # no stride at all
     assert normative_terms(normal_walking, a, weight, 1.2) == {"grf_bw": NO_STRIDE_MISS, "joints_rad": NO_STRIDE_MISS}
+
+
+def test_a_candidate_whose_cost_is_not_a_number_ranks_last(normal_walking, monkeypatch):
+    """CMA-ES ranks costs; a NaN (e.g. from a feature of an empty stance) must not rank anywhere."""
+    from scbw_bringup import tune
+
+    monkeypatch.setattr(tune, "evaluate_robust", lambda *a, **k: (float("nan"), {"fell": False}))
+    cost, s = tune._worker((normal_walking, {}, 0.1, 1.2, False, 0.0, {}))
+    assert cost == tune.DIVERGED_COST and "nan" in s["error"]
+    monkeypatch.setattr(tune, "evaluate_robust", lambda *a, **k: (12.5, {"fell": False}))
+    assert tune._worker((normal_walking, {}, 0.1, 1.2, False, 0.0, {}))[0] == 12.5

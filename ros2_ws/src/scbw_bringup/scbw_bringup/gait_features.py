@@ -75,15 +75,16 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     k_min = int(np.argmin(ank))
     stance_knee = knee[a0:off]
     p = peaks(smooth, VGRF_PEAK_PROMINENCE)
+    early = lambda fraction: max(1, int(fraction * n))   # samples; a stance of a few samples still has one
     return {
         "vgrf_peaks": p,
         "vgrf_peak_values_bw": [float(smooth[k]) for k in p],
         "stance_samples": n,
-        "braking_bw": float(fx[: int(BRAKING_FRACTION * n)].mean()),
+        "braking_bw": float(fx[:early(BRAKING_FRACTION)].mean()),
         "propulsion_bw": float(fx[int(PROPULSION_FRACTION * n):].mean()),
         "push_off_from_toe_off": abs((a0 + k_min) - off) / (a1 - a0),
         "push_off_depth_rad": float(ank[:off - a0].mean() - ank[k_min]),
-        "early_knee_flexion_rad": float(-stance_knee[: int(EARLY_STANCE_FRACTION * n)].min()),
+        "early_knee_flexion_rad": float(-stance_knee[:early(EARLY_STANCE_FRACTION)].min()),
         "swing_knee_flexion_rad": float(-knee[off:a1].min()),
     }
 

@@ -274,10 +274,13 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
 def _worker(args):
     params, changes, duration, target, dt_halving, start_perturbation, weights = args
     try:
-        return evaluate_robust(params.with_values(changes, origin="tuning candidate"), duration, target, dt_halving,
-                               start_perturbation, **weights)
+        cost, s = evaluate_robust(params.with_values(changes, origin="tuning candidate"), duration, target, dt_halving,
+                                  start_perturbation, **weights)
     except Exception as exc:  # a candidate that breaks the simulation is simply a bad candidate
         return 1e6, {"error": repr(exc)}
+    if not math.isfinite(cost):   # CMA-ES ranks candidates: a NaN would rank anywhere
+        return DIVERGED_COST, dict(s, error=f"cost {cost}")
+    return cost, s
 
 
 def tune(params: Params, duration: float, generations: int, popsize: int, sigma0: float, seed: int,

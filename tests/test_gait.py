@@ -171,6 +171,7 @@ def test_feature_checks_and_misses_on_a_made_up_stride():
     assert m["swing_knee"] == pytest.approx(gf.SWING_KNEE_MIN)
     assert m["push_off_valley"] == 0.0 and m["vgrf_two_peaks"] == 0.0
     # a touch-and-go of two samples (a tuning candidate that stumbles) still gives finite misses
-    brief = gf.stride_features(Fy, Fx, ankle, knee, dt, (0, 2, n))
-    assert brief["braking_bw"] == pytest.approx(Fx[0]) and brief["early_knee_flexion_rad"] == pytest.approx(-knee[0])
+    brief = gf.stride_features(Fy, Fx, ankle, knee, dt, (100, 102, n))
+    assert Fx[100] != 0.0 and knee[100] != 0.0
+    assert brief["braking_bw"] == pytest.approx(Fx[100]) and brief["early_knee_flexion_rad"] == pytest.approx(-knee[100])
     assert all(np.isfinite(v) for v in gf.feature_misses(brief).values())

@@ -206,6 +206,14 @@ def test_the_normative_term_is_the_rms_from_the_normative_gait_cycle(normal_walk
     assert t["grf_bw"] < 0.02
     joints = [np.radians(normative_joint(j, speed)[3]) for j in ("hip", "knee", "ankle")]
     assert t["joints_rad"] == pytest.approx(np.sqrt(np.mean(np.square(joints))), rel=1e-9)
+    # the right leg (only) on the normative curves, in the model's angles: trunk upright, so the
+    # thigh's flexion is the hip angle; knee flexion is negative; the ankle angle is dorsiflexion
+    theta = np.zeros((len(phase), 2, 3))
+    hip, knee, ankle = (np.interp(phase, pct, j) for j in joints)
+    theta[:, 0, 0], theta[:, 0, 1], theta[:, 0, 2] = ankle, -knee, hip
+    theta[:, 1] = 0.3                                        # the left leg elsewhere
+    a["q"][:, LEG_JOINTS_IN_Q] = theta.reshape(len(phase), 6)
+    assert normative_terms(normal_walking, a, weight, 1.2)["joints_rad"] < 0.005
     a["grf_x"] = np.zeros_like(grf_x)
     no_x = normative_terms(normal_walking, a, weight, 1.2)["grf_bw"]
     assert no_x == pytest.approx(np.sqrt(np.mean(np.square(horizontal)) / 2.0), abs=0.005) and no_x > 0.04
@@ -213,10 +221,15 @@ def test_the_normative_term_is_the_rms_from_the_normative_gait_cycle(normal_walk
     assert normative_terms(normal_walking, a, weight, 1.2) == {"grf_bw": NO_STRIDE_MISS, "joints_rad": NO_STRIDE_MISS}
 
 
-def test_a_candidate_whose_cost_is_not_a_number_ranks_last(normal_walking, monkeypatch):
-    """CMA-ES ranks costs; a NaN (e.g. from a feature of an empty stance) must not rank anywhere."""
+def test_a_candidate_whose_cost_is_not_a_number_ranks_as_diverged(normal_walking, monkeypatch):
+    """CMA-ES ranks costs; a NaN (e.g. from a feature of an empty stance) must not rank anywhere:
+    evaluate() and, as a backstop, the worker give it DIVERGED_COST."""
     from scbw_bringup import tune
 
+    monkeypatch.setattr(tune, "feature_terms", lambda *a: {"push_off_valley": float("nan")})
+    cost, s = tune.evaluate(normal_walking, 0.3, 1.2, feature_weight=1.0)
+    assert cost == tune.DIVERGED_COST and "nan" in s["error"] and not s["fell"]
+    assert tune.evaluate(normal_walking, 0.3, 1.2)[0] < tune.DIVERGED_COST      # without the NaN term
     monkeypatch.setattr(tune, "evaluate_robust", lambda *a, **k: (float("nan"), {"fell": False}))
     cost, s = tune._worker((normal_walking, {}, 0.1, 1.2, False, 0.0, {}))
     assert cost == tune.DIVERGED_COST and "nan" in s["error"]

@@ -23,7 +23,7 @@ TRUNK_PITCH_MAX = 0.15       # rad: an upright trunk leans less than ~9 deg
 LIMIT_MARGIN = 0.035         # rad: within 2 deg of the ankle range limit (A1) counts as resting on it
 DIVERGED_COST = 1e4          # a run that blew up numerically
 RMS_CAP_DEG = 30.0           # deg: the limit-cycle RMS counts up to this (a gait with no repeating stride)
-NO_STRIDE_MISS = 1.0         # each feature term of a run without a complete right stride
+NO_STRIDE_MISS = 1.0         # each feature and normative term of a run without a complete right stride
 LOOP_TEST_S = 15.0           # s: the ablation runs of loop_terms (tests/test_gait.py's walk)
 LOOP_KEYS = ("cerebrocerebellum.output_scale", "vestibulospinal.output_scale")   # u_d, u_ves (Eq. 25)
 
@@ -108,12 +108,13 @@ def feature_terms(params: Params, a: dict, weight: float) -> dict:
 
 def normative_terms(params: Params, a: dict, weight: float, target_speed: float) -> dict:
     """How far a run's mean right-leg gait cycle lies from the normative one (data/normative, the
-    speed class of target_speed), as Fig. 4c and 4e compare them: a tracking term in the manner of
-    SCONE's, continuous where the feature term (feature_terms) jumps. Each is an RMS over the
-    cycle's 51 points (heel strike to heel strike) of the mean of the last three right strides:
-    grf_bw = of the vertical and the horizontal ground reaction together (BW), joints_rad = of the
-    hip, knee and ankle angles together (rad, clinical convention as scbw report compares them).
-    A run with no complete stride misses each by NO_STRIDE_MISS."""
+    speed class of target_speed; Fig. 4c and 4e make this comparison by eye): a tracking term in
+    the manner of SCONE's, smoother than the feature term (feature_terms), whose push-off timing
+    jumps when the deepest plantarflexion moves from one part of the stride to another. Each is an
+    RMS over the 51 points (heel strike to heel strike, the grid of report.mean_cycle) of the mean
+    of the last three right strides: grf_bw = of the vertical and the horizontal ground reaction
+    together (BW), joints_rad = of the hip, knee and ankle angles together (rad, in the clinical
+    convention of report.clinical_angles). A run with no complete stride misses each by NO_STRIDE_MISS."""
     from . import gait_features as gf
     from .report import JOINTS, clinical_angles, leg_length, mean_cycle, normative_band, normative_joint, speed_class
 
@@ -222,6 +223,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         T_PG = 1.0 / params.pattern_generator.f_PG
         cost += 10.0 if period is None else 10.0 * min(abs(period - T_PG) / T_PG, 1.0)
         cost += 0.0 if s["strikes_alternate"] else 10.0
+    if not math.isfinite(cost):   # CMA-ES ranks costs: a NaN would rank anywhere, and max() of dt_halving drops it
+        return DIVERGED_COST, dict(s, error=f"cost {cost}")
     return cost, s
 
 
@@ -278,7 +281,7 @@ def _worker(args):
                                   start_perturbation, **weights)
     except Exception as exc:  # a candidate that breaks the simulation is simply a bad candidate
         return 1e6, {"error": repr(exc)}
-    if not math.isfinite(cost):   # CMA-ES ranks candidates: a NaN would rank anywhere
+    if not math.isfinite(cost):   # a backstop to evaluate()'s own check
         return DIVERGED_COST, dict(s, error=f"cost {cost}")
     return cost, s
 

@@ -6,7 +6,7 @@
     scbw bench [--json FILE] [--duration S]
     scbw tune SCENARIO [--duration S] [--generations G] [--popsize P] [--out FILE.json]
     scbw stability [SCENARIO] [--at-cycle K] [--cycles N] [--eps E] [--coordinate NAME] [--json FILE]
-    scbw sweep SCENARIO KEY=V1,V2,... [KEY=...] [--grid] [--duration S] [--start-perturbation RAD] [--json FILE]
+    scbw sweep SCENARIO [KEY=V1,V2,... ...] [--free] [--grid] [--duration S] [--start-perturbation RAD] [--json FILE]
 
 Bad input (a parameter or scenario file, a command-line value) stops with a message that
 names the file, the key and what was expected, and a non-zero exit status; no traceback
@@ -162,8 +162,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     sw = sub.add_parser("sweep", help="the walk with one value (or a grid of values) changed, from several starts")
     sw.add_argument("scenario", help="scenario name or file")
-    sw.add_argument("specs", nargs="+", metavar="KEY=V1,V2,...",
+    sw.add_argument("specs", nargs="*", metavar="KEY=V1,V2,...",
                     help="a parameter (section.key, section.key[i], section.key[*]) and the values to try")
+    sw.add_argument("--free", action="store_true",
+                    help="also sweep every value of the scenario's [free] table alone (one-at-a-time sensitivity): "
+                         "those with a range in x >= 0 times each of --factors, the others by -/+ each of --offsets")
+    sw.add_argument("--factors", default="0.8,0.9,1.1,1.25", help="with --free (default 0.8,0.9,1.1,1.25)")
+    sw.add_argument("--offsets", default="0.05,0.1", help="with --free (default 0.05,0.1)")
     sw.add_argument("--grid", action="store_true", help="try every combination of the keys' values (default: "
                                                         "each value alone)")
     sw.add_argument("--duration", type=positive_seconds, default=20.0, help="simulated seconds per run (default 20)")
@@ -283,10 +288,16 @@ def cmd_tune(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import format_row, parse_spec, progress, sweep, write_json
+    from .sweep import format_row, free_specs, parse_numbers, parse_spec, progress, sweep, write_json
 
     specs = [parse_spec(t) for t in args.specs]
+    if not specs and not args.free:
+        raise ParamError("sweep: give at least one KEY=V1,V2,... or --free")
+    factors = parse_numbers(args.factors, "--factors", positive=True)
+    offsets = parse_numbers(args.offsets, "--offsets", positive=True)
     params = load_scenario(args.scenario)
+    if args.free:
+        specs += free_specs(params, factors, offsets)
     rows = sweep(params, specs, args.duration, args.start_perturbation, args.grid, args.workers, log=progress)
     print(f"{params.scenario_name}: {args.duration:g} s from {len(rows[0]['runs'])} start(s)")
     for row in rows:

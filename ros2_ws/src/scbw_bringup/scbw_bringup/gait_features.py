@@ -141,3 +141,29 @@ def run_features(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight
             f["heel_strike_velocity_mps"] = [float(vel[0, 0]), float(vel[0, 1])]
         out.append(f)
     return out
+
+
+MEASURES = ("braking_bw", "propulsion_bw", "push_off_from_toe_off", "push_off_depth_rad", "early_knee_flexion_rad",
+            "swing_knee_flexion_rad")
+
+
+def features_summary(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight: float, dt: float,
+                     last: int = 3, kinematics=None, q=None, qd=None) -> dict | None:
+    """What `scbw report` and `scbw sweep` say of a run's Section 3.1 features (run_features'
+    arguments): strides (how many of the last `last` right strides were measured),
+    fraction_of_strides_with (per feature, the fraction that meet acceptance 2), means (of each
+    measure behind the checks, MEASURES, and vgrf_peaks: the number of vertical peaks) and, with
+    kinematics, heel_strike_velocity_mps (mean [horizontal, vertical], m/s). None without a
+    complete stride."""
+    feats = run_features(theta, grf_x, grf_y, weight, dt, last, kinematics, q, qd)
+    if not feats:
+        return None
+    checks = [feature_checks(f) for f in feats]
+    means = {"vgrf_peaks": float(np.mean([len(f["vgrf_peaks"]) for f in feats]))}
+    means.update({k: float(np.mean([f[k] for f in feats])) for k in MEASURES})
+    out = {"strides": len(feats),
+           "fraction_of_strides_with": {k: float(np.mean([c[k] for c in checks])) for k in FEATURES},
+           "means": means}
+    if kinematics is not None:
+        out["heel_strike_velocity_mps"] = np.mean([f["heel_strike_velocity_mps"] for f in feats], axis=0).tolist()
+    return out

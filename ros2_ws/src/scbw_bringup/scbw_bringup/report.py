@@ -307,21 +307,15 @@ def metrics(run: Run, last: int = 5, speed_override: str | None = None) -> dict:
 
 def section_3_1_features(run: Run, theta: np.ndarray, last: int) -> dict | None:
     """The paper's Section 3.1 gait features over the last `last` right strides, measured as
-    tests/test_gait.py measures them (gait_features): for each feature the fraction of those
-    strides that have it, and the right heel's mean velocity at its strikes (m/s); None without
-    a complete stride."""
+    tests/test_gait.py measures them (gait_features.features_summary: per feature the fraction
+    of those strides that have it, the measures' means, the right heel's mean velocity at its
+    strikes); None without a complete stride."""
     from scbw_body.anthropometry import from_params
     from scbw_body.kinematics import PlanarKinematics
     from . import gait_features as gf
 
-    feats = gf.run_features(theta, run.grf_x, run.grf_y, run.weight, run.dt, last,
-                            PlanarKinematics(from_params(run.params)), run.q, run.qd)
-    if not feats:
-        return None
-    checks = [gf.feature_checks(f) for f in feats]
-    return {"strides": len(feats),
-            "fraction_of_strides_with": {k: float(np.mean([c[k] for c in checks])) for k in gf.FEATURES},
-            "heel_strike_velocity_mps": np.mean([f["heel_strike_velocity_mps"] for f in feats], axis=0).tolist()}
+    return gf.features_summary(theta, run.grf_x, run.grf_y, run.weight, run.dt, last,
+                               PlanarKinematics(from_params(run.params)), run.q, run.qd)
 
 
 def compare_metrics(a: Run, b: Run) -> dict:

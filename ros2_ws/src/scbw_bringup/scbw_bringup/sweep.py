@@ -8,7 +8,8 @@ is tried. Every setting runs from the starts of `tune.perturbed_starts` (Appendi
 state and three with one hip angle changed by --start-perturbation; 0: Appendix C's only), so
 that a fall that only one start meets is told apart from a value that cannot walk (docs/MODEL.md,
 Findings: a fall time measures how finely a fit is tuned to its start). The scenario itself,
-unchanged, is the first row. Each run goes through the same objects as `scbw run --headless`.
+unchanged, is the first row. Each run goes through the same objects as `scbw run --headless`,
+and also reports Section 3.1's gait features as `scbw report` measures them (gait_features).
 """
 from __future__ import annotations
 
@@ -21,7 +22,11 @@ import time
 
 from scbw_core.params import ParamError, Params, parse_path
 
-from .run import run_headless
+from scbw_body.kinematics import PlanarKinematics, leg_angles
+
+from . import gait_features as gf
+from .headless import Simulation
+from .run import summary_of
 from .tune import perturbed_starts
 
 SUMMARY_KEYS = ("fell", "fall_time_s", "distance_m", "mean_speed_mps", "stride_period_s", "limit_cycle_rms_deg",
@@ -35,16 +40,40 @@ def parse_spec(text: str) -> tuple[str, list[float]]:
     if not sep or not key or not values.strip():
         raise ParamError(f"sweep: '{text}': expected KEY=V1,V2,... (e.g. muscles.act_length[5]=0.2,0.25)")
     parse_path(key.replace("[*]", ""), "sweep")               # an unknown section or key stops here
+    return key, parse_numbers(values, f"'{key}'")
+
+
+def parse_numbers(text: str, what: str, positive: bool = False) -> list[float]:
+    """'0.8,0.9,1.1' -> [0.8, 0.9, 1.1]; a ParamError names `what` and the bad entry."""
     out = []
-    for v in values.split(","):
+    for v in text.split(","):
         try:
             x = float(v)
         except ValueError:
-            raise ParamError(f"sweep: '{key}': '{v.strip()}' is not a number") from None
-        if not math.isfinite(x):
-            raise ParamError(f"sweep: '{key}': expected finite numbers, got '{v.strip()}'")
+            raise ParamError(f"sweep: {what}: '{v.strip()}' is not a number") from None
+        if not math.isfinite(x) or (positive and x <= 0.0):
+            raise ParamError(f"sweep: {what}: expected finite numbers{' > 0' if positive else ''}, got '{v.strip()}'")
         out.append(x)
-    return key, out
+    return out
+
+
+def free_specs(params: Params, factors: list[float], offsets: list[float]) -> list[tuple[str, list[float]]]:
+    """A one-at-a-time sensitivity sweep of the scenario's [free] values (`scbw sweep --free`):
+    a value whose [free] range lies in x >= 0 (scales, gains, weights) is multiplied by each of
+    `factors`; one whose range reaches below 0 (angles, signed gains, phases) is moved by -d and
+    +d for each d of `offsets`. Values are not held to the [free] bounds."""
+    from .tune import _current
+
+    if not params.free:
+        raise ParamError(f"sweep --free: {params.scenario_name} has no [free] table")
+    specs = []
+    for key, (lo, _) in params.free.items():
+        if "[*]" in key:
+            raise ParamError(f"sweep --free: '{key}': a tied vector has no one value to move")
+        x = _current(params, key)
+        values = [x * f for f in factors] if lo >= 0.0 else sorted(x + sign * d for d in offsets for sign in (-1, 1))
+        specs.append((key, values))
+    return specs
 
 
 def settings(specs: list[tuple[str, list[float]]], grid: bool) -> list[dict]:
@@ -58,10 +87,28 @@ def settings(specs: list[tuple[str, list[float]]], grid: bool) -> list[dict]:
 
 
 def _run_one(args) -> dict:
-    """One headless run (run.run_headless) of one setting from one start; the keys of SUMMARY_KEYS."""
+    """One headless run of one setting from one start (the objects and summary of run.run_headless):
+    the keys of SUMMARY_KEYS and gait_features, Section 3.1's features of its last three right
+    strides as `scbw report` gives them (gait_features.features_summary; None without a stride)."""
     params, duration = args
-    s = run_headless(params, duration, progress=False)
-    return {k: s[k] for k in SUMMARY_KEYS}
+    sim = Simulation(params, keep_muscles=False)
+    try:
+        sim.run(duration)
+        a = sim.rec.arrays()
+        s = summary_of(sim, a)
+        weight = sim.body.anth.total_mass * params.simulation.gravity
+        features = gf.features_summary(leg_angles(a["q"]), a["grf_x"], a["grf_y"], weight, sim.dt, 3,
+                                       PlanarKinematics(sim.body.anth), a["q"], a["qd"])
+    finally:
+        sim.close()
+    return {**{k: s[k] for k in SUMMARY_KEYS}, "gait_features": features}
+
+
+def features_met(run: dict) -> int | None:
+    """How many of Section 3.1's five features every measured stride of a sweep run has; None
+    without a measured stride."""
+    f = run.get("gait_features")
+    return None if not f else sum(v == 1.0 for v in f["fraction_of_strides_with"].values())
 
 
 def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float, start_perturbation: float = 0.03,
@@ -85,13 +132,16 @@ def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float,
 
 
 def format_row(row: dict) -> str:
-    """'KEY=V ...: ok 1.86 m/s | fell 5.3 s (0.70 m/s) | ...'"""
+    """'KEY=V ...: ok 1.86 m/s 1/5 | fell 5.3 s (0.70 m/s) | ...'; k/5: the Section 3.1 features
+    that each of a walk's last three right strides has (features_met)."""
     what = " ".join(f"{k}={v:g}" for k, v in row["changes"].items()) or "(scenario as it is)"
     runs = []
     for s in row["runs"]:
         v = s["mean_speed_mps"]
         speed = "n/a" if v is None else f"{v:.2f} m/s"
-        runs.append(f"fell {s['fall_time_s']:.1f} s ({speed})" if s["fell"] else f"ok {speed}")
+        met = features_met(s)
+        runs.append(f"fell {s['fall_time_s']:.1f} s ({speed})" if s["fell"]
+                    else f"ok {speed} {'-' if met is None else met}/{len(gf.FEATURES)}")
     return f"{what}: " + " | ".join(runs)
 
 

@@ -72,7 +72,7 @@ def test_free_sweeps_every_free_value_alone(tmp_path):
     assert len(lines) == 1 + 2 + 2 and "cerebrocerebellum.output_scale=20:" in r.stdout
     assert "muscles.Theta_eq[1]=-0.3:" in r.stdout
     for bad, expected in ((["--free", "--factors", "0.5,-1"], "--factors"), ([], "KEY=V1,V2"),
-                          (["--free", "--offsets", "a"], "--offsets")):
+                          (["--free", "--offsets", "a"], "--offsets"), (["--free", "--grid"], "one or the other")):
         b = run_cli("sweep", str(scenario), *bad, cwd=ROOT)
         assert b.returncode == 2 and expected in b.stderr and "Traceback" not in b.stderr, b.stderr
     b = run_cli("sweep", "normal_walking", "--free", cwd=ROOT)

@@ -293,6 +293,9 @@ def cmd_sweep(args) -> int:
     specs = [parse_spec(t) for t in args.specs]
     if not specs and not args.free:
         raise ParamError("sweep: give at least one KEY=V1,V2,... or --free")
+    if args.free and args.grid:
+        raise ParamError("sweep: --free moves one value at a time; with --grid it would try every combination of "
+                         "all [free] values (4^30 runs for the default's table): use one or the other")
     factors = parse_numbers(args.factors, "--factors", positive=True)
     offsets = parse_numbers(args.offsets, "--offsets", positive=True)
     params = load_scenario(args.scenario)

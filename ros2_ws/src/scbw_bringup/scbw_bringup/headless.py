@@ -83,6 +83,12 @@ class Simulation:
     def t(self) -> float:
         return self.body.step * self.dt
 
+    @property
+    def weight(self) -> float:
+        """Body weight m g (N): the unit (BW) of the ground reactions the gait features and the
+        tuner's terms use."""
+        return self.body.anth.total_mass * self.params.simulation.gravity
+
     def step_window(self, n: int | None = None) -> BodySamples:
         """One window of n <= N steps (shorter only where a run ends)."""
         n = self.N if n is None else n

@@ -96,8 +96,7 @@ def _run_one(args) -> dict:
         sim.run(duration)
         a = sim.rec.arrays()
         s = summary_of(sim, a)
-        weight = sim.body.anth.total_mass * params.simulation.gravity
-        features = gf.features_summary(leg_angles(a["q"]), a["grf_x"], a["grf_y"], weight, sim.dt, 3,
+        features = gf.features_summary(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt, 3,
                                        PlanarKinematics(sim.body.anth), a["q"], a["qd"])
     finally:
         sim.close()

@@ -189,10 +189,9 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
         if feature_weight:
-            s["features"] = feature_terms(params, a, sim.body.anth.total_mass * params.simulation.gravity)
+            s["features"] = feature_terms(params, a, sim.weight)
         if normative_weight:
-            s["normative"] = normative_terms(params, a, sim.body.anth.total_mass * params.simulation.gravity,
-                                             target_speed)
+            s["normative"] = normative_terms(params, a, sim.weight, target_speed)
     finally:
         sim.close()
     if s["diverged"]:

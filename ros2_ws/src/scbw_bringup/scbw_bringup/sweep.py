@@ -27,7 +27,7 @@ from scbw_body.kinematics import PlanarKinematics, leg_angles
 from . import gait_features as gf
 from .headless import Simulation
 from .run import summary_of
-from .tune import perturbed_starts
+from .tune import _current, perturbed_starts
 
 SUMMARY_KEYS = ("fell", "fall_time_s", "distance_m", "mean_speed_mps", "stride_period_s", "limit_cycle_rms_deg",
                 "strikes_alternate")
@@ -62,8 +62,6 @@ def free_specs(params: Params, factors: list[float], offsets: list[float]) -> li
     a value whose [free] range lies in x >= 0 (scales, gains, weights) is multiplied by each of
     `factors`; one whose range reaches below 0 (angles, signed gains, phases) is moved by -d and
     +d for each d of `offsets`. Values are not held to the [free] bounds."""
-    from .tune import _current
-
     if not params.free:
         raise ParamError(f"sweep --free: {params.scenario_name} has no [free] table")
     specs = []
@@ -96,8 +94,8 @@ def _run_one(args) -> dict:
         sim.run(duration)
         a = sim.rec.arrays()
         s = summary_of(sim, a)
-        features = gf.features_summary(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt, 3,
-                                       PlanarKinematics(sim.body.anth), a["q"], a["qd"])
+        features = gf.features_summary(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
+                                       kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
     finally:
         sim.close()
     return {**{k: s[k] for k in SUMMARY_KEYS}, "gait_features": features}

@@ -151,9 +151,10 @@ def test_the_speed_weight_prices_each_m_per_s_away_from_the_target(normal_walkin
     assert bad.returncode == 2 and "--speed-weight" in bad.stderr and "Traceback" not in bad.stderr
 
 
-def test_the_rms_feature_normative_and_loop_weights_price_their_terms(normal_walking):
+def test_the_rms_feature_normative_strike_and_loop_weights_price_their_terms(normal_walking):
     """rms_weight prices each degree of limit-cycle RMS; feature_weight the gait features' misses;
-    normative_weight the RMS from the normative gait cycle; loop_weight the ablation runs' survival
+    normative_weight the RMS from the normative gait cycle; strike_weight the heel's backward
+    velocity at its strikes; loop_weight the ablation runs' survival
     beyond half their time: 0 for a body that falls in the first half either way, 0.5 each for
     one that stands to the end."""
     from scbw_bringup.tune import LOOP_KEYS, evaluate, loop_terms
@@ -171,6 +172,10 @@ def test_the_rms_feature_normative_and_loop_weights_price_their_terms(normal_wal
     c_norm, sn = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, normative_weight=50.0)
     assert set(sn["normative"]) == {"grf_bw", "joints_rad"} and min(sn["normative"].values()) > 0.1
     assert c_norm - base == pytest.approx(50.0 * sum(sn["normative"].values()))
+    c_strike, ss = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
+    assert set(ss["strike"]) == {"heel_retraction_mps"}
+    assert ss["strike"]["heel_retraction_mps"] > 1.0       # the heel lands sliding back (docs/MODEL.md, Findings)
+    assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
     assert loop_terms(collapsing, 6.0) == {k: 0.0 for k in LOOP_KEYS}
     stays_up = loop_terms(normal_walking, 0.3)              # nobody falls in 0.3 s: 0.5 each
@@ -219,6 +224,25 @@ def test_the_normative_term_is_the_rms_from_the_normative_gait_cycle(normal_walk
     assert no_x == pytest.approx(np.sqrt(np.mean(np.square(horizontal)) / 2.0), abs=0.005) and no_x > 0.04
     a["grf_y"] = np.zeros_like(grf_y)                       # no stride at all
     assert normative_terms(normal_walking, a, weight, 1.2) == {"grf_bw": NO_STRIDE_MISS, "joints_rad": NO_STRIDE_MISS}
+
+
+def test_the_strike_term_is_the_heels_backward_speed_at_its_strikes(normal_walking):
+    """strike_terms on made-up strides: every point of a body whose hip (and so whole body) moves
+    horizontally at v has velocity v; the term is -v for a body moving backwards, 0 for one moving
+    forwards, NO_STRIDE_MISS without a stride."""
+    from scbw_body.kinematics import X
+    from scbw_bringup.tune import NO_STRIDE_MISS, strike_terms
+
+    weight, n_stride, strides = 700.0, 1540, 5
+    phase = (np.arange(n_stride * strides + 1) % n_stride) / n_stride
+    grf_y = np.zeros((len(phase), 4))
+    grf_y[:, 0] = np.where((phase > 0.0) & (phase < 0.6), weight, 0.0)     # right heel loaded 60 % of a stride
+    a = {"grf_y": grf_y, "grf_x": np.zeros_like(grf_y), "q": np.zeros((len(phase), 9)), "qd": np.zeros((len(phase), 9))}
+    for v, expected in ((-0.7, 0.7), (0.4, 0.0)):
+        a["qd"][:, X] = v
+        assert strike_terms(normal_walking, a, weight)["heel_retraction_mps"] == pytest.approx(expected, abs=1e-12)
+    a["grf_y"] = np.zeros_like(grf_y)
+    assert strike_terms(normal_walking, a, weight) == {"heel_retraction_mps": NO_STRIDE_MISS}
 
 
 def test_a_candidate_whose_cost_is_not_a_number_ranks_as_diverged(normal_walking, monkeypatch):

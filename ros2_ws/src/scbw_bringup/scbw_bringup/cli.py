@@ -154,6 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--normative-weight", type=non_negative_float, default=0.0,
                       help="weight of the normative term (RMS, in BW and rad, of the mean right gait cycle's ground "
                            "reaction and joint angles from data/normative's at the target speed); 0 = off")
+    tune.add_argument("--strike-weight", type=non_negative_float, default=0.0,
+                      help="weight of the strike term (m/s by which the right heel slides backwards as it strikes, "
+                           "mean of the last three strides); 0 = off")
     tune.add_argument("--start-perturbation", type=non_negative_float, default=0.0, metavar="RAD",
                       help="also run every candidate from three starts with one hip angle changed (right hip +RAD "
                            "and -RAD, left hip +RAD); "
@@ -282,7 +285,7 @@ def cmd_tune(args) -> int:
                 dt_halving=args.dt_halving, start_perturbation=args.start_perturbation,
                 posture_weight=args.posture_weight, timing_weight=args.timing_weight, speed_weight=args.speed_weight,
                 rms_weight=args.rms_weight, feature_weight=args.feature_weight, loop_weight=args.loop_weight,
-                normative_weight=args.normative_weight)
+                normative_weight=args.normative_weight, strike_weight=args.strike_weight)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

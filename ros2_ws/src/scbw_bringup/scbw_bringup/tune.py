@@ -106,6 +106,24 @@ def feature_terms(params: Params, a: dict, weight: float) -> dict:
     return {k: float(np.mean([m[k] for m in misses])) if misses else NO_STRIDE_MISS for k in gf.FEATURES}
 
 
+def strike_terms(params: Params, a: dict, weight: float) -> dict:
+    """How fast the right heel slides backwards as it strikes (docs/MODEL.md, Findings: the heel lands
+    while the leg retracts faster than the body moves, and the ground then pushes it forwards, the
+    opposite of braking): heel_retraction_mps, the mean over the last three right strides of
+    max(0, -v_x) (m/s) of the heel's horizontal velocity at its strike (gait_features.run_features).
+    A human heel lands moving forwards or at rest, so the term is 0 then. A run with no complete
+    stride misses it by NO_STRIDE_MISS."""
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics, leg_angles
+    from . import gait_features as gf
+
+    strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], weight, params.simulation.dt,
+                              kinematics=PlanarKinematics(from_params(params)), q=a["q"], qd=a["qd"])
+    if not strides:
+        return {"heel_retraction_mps": NO_STRIDE_MISS}
+    return {"heel_retraction_mps": float(np.mean([max(0.0, -f["heel_strike_velocity_mps"][0]) for f in strides]))}
+
+
 def normative_terms(params: Params, a: dict, weight: float, target_speed: float) -> dict:
     """How far a run's mean right-leg gait cycle lies from the normative one (data/normative, the
     speed class of target_speed; Fig. 4c and 4e make this comparison by eye): a tracking term in
@@ -157,7 +175,7 @@ def loop_terms(params: Params, duration: float) -> dict:
 def evaluate(params: Params, duration: float, target_speed: float,
              posture_weight: float = 0.0, timing_weight: float = 0.0, speed_weight: float = 10.0,
              rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0,
-             normative_weight: float = 0.0) -> tuple[float, dict]:
+             normative_weight: float = 0.0, strike_weight: float = 0.0) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -173,6 +191,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + feature_weight x the sum of feature_terms (BW, rad and stride fractions short of Section 3.1's
            gait features)
          + normative_weight x the sum of normative_terms (BW and rad of RMS from the normative gait cycle)
+         + strike_weight x strike_terms (m/s of backward heel velocity at the right heel's strikes)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     """
     from .headless import Simulation
@@ -192,6 +211,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["features"] = feature_terms(params, a, sim.weight)
         if normative_weight:
             s["normative"] = normative_terms(params, a, sim.weight, target_speed)
+        if strike_weight:
+            s["strike"] = strike_terms(params, a, sim.weight)
     finally:
         sim.close()
     if s["diverged"]:
@@ -211,6 +232,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         cost += feature_weight * sum(s["features"].values())
     if normative_weight:
         cost += normative_weight * sum(s["normative"].values())
+    if strike_weight:
+        cost += strike_weight * sum(s["strike"].values())
     if loop_weight:
         s["loops"] = loop_terms(params, duration)
         cost += loop_weight * sum(s["loops"].values())

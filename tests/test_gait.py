@@ -1,7 +1,7 @@
 """The gait of normal walking has the features of the paper's Section 3.1, on a fresh run.
 
 The acceptance numbers are asserted as the walking issue states them. The fitted gait walks
-30 s at 1.23 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
+30 s at 1.29 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
 Findings): the tests it does not pass yet are marked xfail(strict=True), so they still run,
 still report, and fail the suite the day they start passing, which is when the marker must go."""
 from __future__ import annotations
@@ -16,9 +16,9 @@ from scbw_body.kinematics import leg_angles
 
 SECONDS = 15.0
 NOT_YET = pytest.mark.xfail(strict=True, reason="the fitted gait does not have this yet (docs/MODEL.md, Findings)")
-TRANSIENT = pytest.mark.xfail(strict=True, reason="up to 0.3 s the runs converge with dt (1.0 mm, then 0.3 mm), "
-                              "but the default's start transient amplifies that from 0.4 s on (4-18 mm at 1 s); "
-                              "over 30 s both steps walk the same gait (docs/MODEL.md, Findings)")
+TRANSIENT = pytest.mark.xfail(strict=True, reason="at 0.25 s halving dt moves the hip by 0.2 mm, but the default's "
+                              "start transient amplifies that to 7.6-11.5 mm from 0.5 s on; over 30 s both steps "
+                              "walk the same gait (docs/MODEL.md, Findings)")
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +50,6 @@ def test_peaks_counts_prominent_maxima_only():
     assert gf.peaks(np.exp(-((x - 0.5) / 0.2) ** 2), 0.05) == [100]
 
 
-@NOT_YET
 def test_vertical_ground_reaction_has_two_peaks_per_stance(walk):
     for f in walk["features"]:
         p = f["vgrf_peaks"]

@@ -12,6 +12,7 @@ from conftest import ROOT, run_cli
 from scbw_body.kinematics import LEG_JOINTS_IN_Q
 from scbw_bringup.report import cycle_events
 from scbw_bringup.tune import KNEE_STANCE_MAX, LIMIT_MARGIN, hip_correlation, posture_terms, timing_terms
+from scbw_core.params import load_scenario
 from scbw_spinal.pattern_generator import PatternGenerator
 
 
@@ -167,15 +168,20 @@ def test_the_rms_feature_normative_strike_and_loop_weights_price_their_terms(nor
     misses = sf["features"]
     assert set(misses) == {"vgrf_two_peaks", "braking_then_propulsion", "push_off_valley", "early_stance_knee",
                            "swing_knee"}
-    assert misses["braking_then_propulsion"] > 0.05 and misses["swing_knee"] == 0.0   # docs/MODEL.md, Findings
+    # the default's late stance is not yet propulsive; it has the swing knee (docs/MODEL.md, Findings)
+    assert misses["braking_then_propulsion"] > 0.02 and misses["swing_knee"] == 0.0
     assert c_feat - base == pytest.approx(100.0 * sum(misses.values()))
     c_norm, sn = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, normative_weight=50.0)
     assert set(sn["normative"]) == {"grf_bw", "joints_rad"} and min(sn["normative"].values()) > 0.1
     assert c_norm - base == pytest.approx(50.0 * sum(sn["normative"].values()))
     c_strike, ss = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
-    assert set(ss["strike"]) == {"heel_retraction_mps"}
-    assert ss["strike"]["heel_retraction_mps"] > 1.0       # the heel lands sliding back (docs/MODEL.md, Findings)
-    assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
+    assert set(ss["strike"]) == {"heel_retraction_mps"} and ss["strike"]["heel_retraction_mps"] < 0.2
+    assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])   # the default's heel: about still
+    stiff = load_scenario("normal_walking_paper_stiffness")    # its heel lands sliding back (docs/MODEL.md, Findings)
+    stiff_base, _ = evaluate(stiff, 6.0, 1.2, rms_weight=0.0)
+    c_strike, ss = evaluate(stiff, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
+    assert ss["strike"]["heel_retraction_mps"] > 1.0
+    assert c_strike - stiff_base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
     assert loop_terms(collapsing, 6.0) == {k: 0.0 for k in LOOP_KEYS}
     stays_up = loop_terms(normal_walking, 0.3)              # nobody falls in 0.3 s: 0.5 each

@@ -236,19 +236,24 @@ def test_the_strike_term_is_the_heels_backward_speed_at_its_strikes(normal_walki
     """strike_terms on made-up strides: every point of a body whose hip (and so whole body) moves
     horizontally at v has velocity v; the term is -v for a body moving backwards, 0 for one moving
     forwards, NO_STRIDE_MISS without a stride."""
-    from scbw_body.kinematics import X
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import X, PlanarKinematics, leg_angles
+    from scbw_bringup import gait_features as gf
     from scbw_bringup.tune import NO_STRIDE_MISS, strike_terms
 
     weight, n_stride, strides = 700.0, 1540, 5
+    kinematics, dt = PlanarKinematics(from_params(normal_walking)), normal_walking.simulation.dt
+    measured = lambda a: gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], weight, dt,
+                                         kinematics=kinematics, q=a["q"], qd=a["qd"])
     phase = (np.arange(n_stride * strides + 1) % n_stride) / n_stride
     grf_y = np.zeros((len(phase), 4))
     grf_y[:, 0] = np.where((phase > 0.0) & (phase < 0.6), weight, 0.0)     # right heel loaded 60 % of a stride
     a = {"grf_y": grf_y, "grf_x": np.zeros_like(grf_y), "q": np.zeros((len(phase), 9)), "qd": np.zeros((len(phase), 9))}
     for v, expected in ((-0.7, 0.7), (0.4, 0.0)):
         a["qd"][:, X] = v
-        assert strike_terms(normal_walking, a, weight)["heel_retraction_mps"] == pytest.approx(expected, abs=1e-12)
+        assert strike_terms(measured(a))["heel_retraction_mps"] == pytest.approx(expected, abs=1e-12)
     a["grf_y"] = np.zeros_like(grf_y)
-    assert strike_terms(normal_walking, a, weight) == {"heel_retraction_mps": NO_STRIDE_MISS}
+    assert strike_terms(measured(a)) == {"heel_retraction_mps": NO_STRIDE_MISS}
 
 
 def test_a_candidate_whose_cost_is_not_a_number_ranks_as_diverged(normal_walking, monkeypatch):

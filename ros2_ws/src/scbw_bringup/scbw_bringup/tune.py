@@ -94,31 +94,23 @@ def hip_correlation(q: np.ndarray) -> float:
     return float(np.corrcoef(r, l)[0, 1])
 
 
-def feature_terms(params: Params, a: dict, weight: float) -> dict:
+def feature_terms(strides: list[dict]) -> dict:
     """By how much a run misses the paper's Section 3.1 gait features (gait_features.feature_misses),
-    each the mean over its last three right strides; a run with no complete stride misses each by
-    NO_STRIDE_MISS."""
-    from scbw_body.kinematics import leg_angles
+    each the mean over its last three right strides (strides: gait_features.run_features of the run);
+    a run with no complete stride misses each by NO_STRIDE_MISS."""
     from . import gait_features as gf
 
-    strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], weight, params.simulation.dt)
     misses = [gf.feature_misses(f) for f in strides]
     return {k: float(np.mean([m[k] for m in misses])) if misses else NO_STRIDE_MISS for k in gf.FEATURES}
 
 
-def strike_terms(params: Params, a: dict, weight: float) -> dict:
+def strike_terms(strides: list[dict]) -> dict:
     """How fast the right heel slides backwards as it strikes (docs/MODEL.md, Findings: the heel lands
     while the leg retracts faster than the body moves, and the ground then pushes it forwards, the
     opposite of braking): heel_retraction_mps, the mean over the last three right strides of
-    max(0, -v_x) (m/s) of the heel's horizontal velocity at its strike (gait_features.run_features).
-    A human heel lands moving forwards or at rest, so the term is 0 then. A run with no complete
-    stride misses it by NO_STRIDE_MISS."""
-    from scbw_body.anthropometry import from_params
-    from scbw_body.kinematics import PlanarKinematics, leg_angles
-    from . import gait_features as gf
-
-    strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], weight, params.simulation.dt,
-                              kinematics=PlanarKinematics(from_params(params)), q=a["q"], qd=a["qd"])
+    max(0, -v_x) (m/s) of the heel's horizontal velocity at its strike (strides: gait_features.run_features
+    of the run, with its kinematics). A human heel lands moving forwards or at rest, so the term is 0
+    then. A run with no complete stride misses it by NO_STRIDE_MISS."""
     if not strides:
         return {"heel_retraction_mps": NO_STRIDE_MISS}
     return {"heel_retraction_mps": float(np.mean([max(0.0, -f["heel_strike_velocity_mps"][0]) for f in strides]))}
@@ -194,6 +186,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + strike_weight x strike_terms (m/s of backward heel velocity at the right heel's strikes)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     """
+    from scbw_body.kinematics import PlanarKinematics, leg_angles
+    from . import gait_features as gf
     from .headless import Simulation
     from .run import summary_of
 
@@ -207,12 +201,15 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
+        if feature_weight or strike_weight:    # the last three right strides, measured once for both terms
+            strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
+                                      kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
         if feature_weight:
-            s["features"] = feature_terms(params, a, sim.weight)
+            s["features"] = feature_terms(strides)
         if normative_weight:
             s["normative"] = normative_terms(params, a, sim.weight, target_speed)
         if strike_weight:
-            s["strike"] = strike_terms(params, a, sim.weight)
+            s["strike"] = strike_terms(strides)
     finally:
         sim.close()
     if s["diverged"]:

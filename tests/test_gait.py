@@ -162,6 +162,10 @@ def test_feature_checks_and_misses_on_a_made_up_stride():
     f = gf.stride_features(Fy, Fx, ankle, knee, dt, (0, off, n))
     assert gf.feature_checks(f) == {k: True for k in gf.FEATURES}, f
     assert gf.feature_misses(f) == {k: 0.0 for k in gf.FEATURES}
+    # -sin over stance: trough at a quarter of stance, turns forwards at half, propels most at three quarters
+    assert f["propulsion_onset_stance"] == pytest.approx(0.5, abs=0.01)
+    assert f["propulsion_peak_stance"] == pytest.approx(0.75, abs=0.01)
+    assert gf.propulsion_timing(-np.abs(Fx[:off]) - 0.01) == (1.0, pytest.approx(0.0))   # never turns forwards
     m = gf.feature_misses(gf.stride_features(Fy, -Fx, ankle, 0.0 * knee, dt, (0, off, n)))
     # reversed horizontal force, straight knee: each misses by its shortfall
     early, late = (-Fx[: int(0.35 * off)]).mean(), (-Fx[int(0.65 * off):off]).mean()

@@ -97,12 +97,18 @@ def test_metrics_of_a_gait_with_known_answers(tmp_path, params):
     assert feats["fraction_of_strides_with"]["braking_then_propulsion"] == 1.0
     assert feats["fraction_of_strides_with"]["vgrf_two_peaks"] == 0.0
     assert feats["heel_strike_velocity_mps"] == pytest.approx([1.25, 0.0], abs=1e-9)
+    # -cos over stance turns forwards at half of it and propels most at its end (smoothing lowers the last samples)
+    assert feats["means"]["propulsion_onset_stance"] == pytest.approx(0.5, abs=0.01)
+    assert 0.95 < feats["means"]["propulsion_peak_stance"] < 1.0
+    onset, peak = m["grf_bw"]["normative_propulsion_onset_peak_stance"]       # the human stance: half, then late
+    assert 0.45 < onset < 0.6 and 0.8 < peak < 0.95
     for f in ("stick_figure.png", "phase_planes.png", "joint_angles.png", "activations.png", "ground_reaction.png",
               "pulses.png", "index.html", "metrics.json"):
         assert (tmp_path / "rep" / f).stat().st_size > 1000, f
     html = (tmp_path / "rep" / "index.html").read_text()
     assert all(f'src="{f}"' in html for f in m["figures"]) and "synthetic" in html
     assert "Section 3.1 gait features" in html and "braking_then_propulsion" in html
+    assert "mean propulsion_onset_stance" in html
 
 
 def test_shifted_joint_curves_lower_the_correlation_and_compare_measures_the_difference(tmp_path, params):

@@ -57,13 +57,28 @@ def peaks(y: np.ndarray, min_prominence: float) -> list[int]:
     return out
 
 
+def propulsion_timing(fx: np.ndarray) -> tuple[float, float]:
+    """When one stance's horizontal ground reaction fx (BW, samples from heel strike to toe-off)
+    turns from braking to propulsion, and when it propels most, each as a fraction of stance:
+    (onset, peak). onset: the first sample after the braking trough (the most negative sample of
+    the first half of stance) at which fx >= 0, 1.0 when it never turns; peak: the largest sample.
+    A human stance turns at about half of stance and propels most near its end (`scbw report`
+    gives the normative values of the run's speed class, from data/normative)."""
+    n = len(fx)
+    trough = int(np.argmin(fx[:max(1, n // 2)]))
+    forward = np.nonzero(fx[trough:] >= 0.0)[0]
+    onset = (trough + int(forward[0])) / n if forward.size else 1.0
+    return float(onset), float(np.argmax(fx) / n)
+
+
 def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.ndarray, dt: float,
                     stride: tuple[int, int, int]) -> dict:
     """One right stride's Section 3.1 features. Fy, Fx: the right foot's ground reaction (BW),
     ankle, knee: its joint angles (rad; knee flexion negative), over the whole run; stride:
     (heel strike, toe-off, next strike) sample indices.
     Returns vgrf_peaks (indices into stance), braking_bw / propulsion_bw (mean F_x of the early /
-    late stance), push_off_from_toe_off (|deepest plantarflexion - toe-off| / stride),
+    late stance), propulsion_onset_stance / propulsion_peak_stance (propulsion_timing of F_x, moving
+    average as for the vertical peaks), push_off_from_toe_off (|deepest plantarflexion - toe-off| / stride),
     push_off_depth_rad, early_knee_flexion_rad, swing_knee_flexion_rad."""
     a0, off, a1 = stride
     fy = Fy[a0:off]
@@ -71,6 +86,7 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     smooth = np.convolve(fy, np.ones(width) / width, mode="same")
     fx = Fx[a0:off]
     n = len(fx)
+    onset, peak = propulsion_timing(np.convolve(fx, np.ones(width) / width, mode="same"))
     ank = ankle[a0:a1]
     k_min = int(np.argmin(ank))
     stance_knee = knee[a0:off]
@@ -82,6 +98,8 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
         "stance_samples": n,
         "braking_bw": float(fx[:early(BRAKING_FRACTION)].mean()),
         "propulsion_bw": float(fx[int(PROPULSION_FRACTION * n):].mean()),
+        "propulsion_onset_stance": onset,
+        "propulsion_peak_stance": peak,
         "push_off_from_toe_off": abs((a0 + k_min) - off) / (a1 - a0),
         "push_off_depth_rad": float(ank[:off - a0].mean() - ank[k_min]),
         "early_knee_flexion_rad": float(-stance_knee[:early(EARLY_STANCE_FRACTION)].min()),
@@ -143,8 +161,8 @@ def run_features(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight
     return out
 
 
-MEASURES = ("braking_bw", "propulsion_bw", "push_off_from_toe_off", "push_off_depth_rad", "early_knee_flexion_rad",
-            "swing_knee_flexion_rad")
+MEASURES = ("braking_bw", "propulsion_bw", "propulsion_onset_stance", "propulsion_peak_stance", "push_off_from_toe_off",
+            "push_off_depth_rad", "early_knee_flexion_rad", "swing_knee_flexion_rad")
 
 
 def features_summary(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight: float, dt: float,

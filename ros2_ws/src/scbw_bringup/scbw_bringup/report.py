@@ -293,6 +293,7 @@ def metrics(run: Run, last: int = 5, speed_override: str | None = None) -> dict:
         pct, lo, hi, ref = normative_band("ground_reaction_forces.csv", "Vertical", speed)
         m["grf_bw"]["normative_vertical_peaks"] = [float(ref[:len(ref) // 4].max()),
                                                   float(ref[len(ref) // 4:len(ref) // 2 + 5].max())]
+        m["grf_bw"]["normative_propulsion_onset_peak_stance"] = normative_propulsion_timing(speed)
     else:
         m["grf_bw"] = None
     theta = leg_angles(run.q)
@@ -303,6 +304,17 @@ def metrics(run: Run, last: int = 5, speed_override: str | None = None) -> dict:
     m["normative_stance_fraction"] = ce.get("Ipsilateral Foot Off [% cycle]")
     m["normative_double_support_fraction"] = ce.get("Double Support [% cycle]")
     return m
+
+
+def normative_propulsion_timing(speed: str) -> list[float]:
+    """[onset, peak] of propulsion as fractions of stance (gait_features.propulsion_timing) in the
+    normative horizontal ground reaction of speed class `speed`, its stance ending at the class's
+    mean foot-off."""
+    from . import gait_features as gf
+
+    pct, _, _, ref = normative_band("ground_reaction_forces.csv", "Anterior/Posterior", speed)
+    foot_off = cycle_events(speed)["Ipsilateral Foot Off [% cycle]"]      # a fraction of the cycle
+    return list(gf.propulsion_timing(ref[pct <= 100.0 * foot_off]))
 
 
 def section_3_1_features(run: Run, theta: np.ndarray, last: int) -> dict | None:
@@ -565,6 +577,7 @@ def write_index(out_dir: Path, run: Run, m: dict, figs) -> None:
     if gf:
         feats += (f"<tr><td>heel velocity at strike, m/s (horizontal, vertical)</td>"
                   f"<td>{', '.join(fmt(x) for x in gf['heel_strike_velocity_mps'])}</td></tr>")
+        feats += "".join(f"<tr><td>mean {html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in gf["means"].items())
     params = html.escape(json.dumps(run.params.as_dict(), indent=1))
     imgs = "".join(f'<figure><img src="{f.name}" alt="{f.stem}"><figcaption>{f.stem}</figcaption></figure>'
                    for f in figs)

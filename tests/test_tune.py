@@ -182,6 +182,10 @@ def test_the_rms_feature_normative_strike_and_loop_weights_price_their_terms(nor
     c_strike, ss = evaluate(stiff, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert ss["strike"]["heel_retraction_mps"] > 1.0
     assert c_strike - stiff_base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
+    c_prop, sp = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, propulsion_timing_weight=30.0)
+    # the default turns forwards at 0.20 of stance (normative 0.53) and peaks at 0.42-0.44 (0.87): docs/MODEL.md
+    assert sp["propulsion_timing"]["propulsion_onset"] > 0.2 and sp["propulsion_timing"]["propulsion_peak"] > 0.3
+    assert c_prop - base == pytest.approx(30.0 * sum(sp["propulsion_timing"].values()))
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
     assert loop_terms(collapsing, 6.0) == {k: 0.0 for k in LOOP_KEYS}
     stays_up = loop_terms(normal_walking, 0.3)              # nobody falls in 0.3 s: 0.5 each
@@ -254,6 +258,25 @@ def test_the_strike_term_is_the_heels_backward_speed_at_its_strikes(normal_walki
         assert strike_terms(measured(a))["heel_retraction_mps"] == pytest.approx(expected, abs=1e-12)
     a["grf_y"] = np.zeros_like(grf_y)
     assert strike_terms(measured(a)) == {"heel_retraction_mps": NO_STRIDE_MISS}
+
+
+def test_the_propulsion_timing_term_is_the_distance_from_the_normative_stance(normal_walking):
+    """propulsion_timing_terms on made-up strides whose stance force turns forwards and peaks at known
+    fractions of stance: the term is the distance of each from the normative stance's (Free class at
+    1.2 m/s), NO_STRIDE_MISS without a stride."""
+    from scbw_bringup.report import normative_propulsion_timing
+    from scbw_bringup.tune import NO_STRIDE_MISS, propulsion_timing_terms
+
+    onset, peak = normative_propulsion_timing("Free")
+    strides = [{"propulsion_onset_stance": 0.2, "propulsion_peak_stance": 0.4},
+               {"propulsion_onset_stance": 0.6, "propulsion_peak_stance": 0.9}]
+    t = propulsion_timing_terms(normal_walking, strides, 1.2)
+    assert t["propulsion_onset"] == pytest.approx((abs(0.2 - onset) + abs(0.6 - onset)) / 2)
+    assert t["propulsion_peak"] == pytest.approx((abs(0.4 - peak) + abs(0.9 - peak)) / 2)
+    human = [{"propulsion_onset_stance": onset, "propulsion_peak_stance": peak}]
+    assert propulsion_timing_terms(normal_walking, human, 1.2) == {"propulsion_onset": 0.0, "propulsion_peak": 0.0}
+    assert propulsion_timing_terms(normal_walking, [], 1.2) == {"propulsion_onset": NO_STRIDE_MISS,
+                                                                "propulsion_peak": NO_STRIDE_MISS}
 
 
 def test_a_candidate_whose_cost_is_not_a_number_ranks_as_diverged(normal_walking, monkeypatch):

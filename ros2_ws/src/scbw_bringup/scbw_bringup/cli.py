@@ -157,6 +157,10 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--strike-weight", type=non_negative_float, default=0.0,
                       help="weight of the strike term (m/s by which the right heel slides backwards as it strikes, "
                            "mean of the last three strides); 0 = off")
+    tune.add_argument("--propulsion-timing-weight", type=non_negative_float, default=0.0,
+                      help="weight of the propulsion-timing term (fractions of stance by which the right foot's "
+                           "horizontal force turns forwards and peaks away from the normative stance's, mean of "
+                           "the last three strides); 0 = off")
     tune.add_argument("--start-perturbation", type=non_negative_float, default=0.0, metavar="RAD",
                       help="also run every candidate from three starts with one hip angle changed (right hip +RAD "
                            "and -RAD, left hip +RAD); "
@@ -285,7 +289,8 @@ def cmd_tune(args) -> int:
                 dt_halving=args.dt_halving, start_perturbation=args.start_perturbation,
                 posture_weight=args.posture_weight, timing_weight=args.timing_weight, speed_weight=args.speed_weight,
                 rms_weight=args.rms_weight, feature_weight=args.feature_weight, loop_weight=args.loop_weight,
-                normative_weight=args.normative_weight, strike_weight=args.strike_weight)
+                normative_weight=args.normative_weight, strike_weight=args.strike_weight,
+                propulsion_timing_weight=args.propulsion_timing_weight)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

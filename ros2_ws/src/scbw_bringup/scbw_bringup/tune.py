@@ -116,6 +116,22 @@ def strike_terms(strides: list[dict]) -> dict:
     return {"heel_retraction_mps": float(np.mean([max(0.0, -f["heel_strike_velocity_mps"][0]) for f in strides]))}
 
 
+def propulsion_timing_terms(params: Params, strides: list[dict], target_speed: float) -> dict:
+    """How far in stance the run's propulsion lies from the normative one (docs/MODEL.md, Findings:
+    the default's horizontal force turns forwards and peaks half a stance early): propulsion_onset and
+    propulsion_peak, the mean over the last three right strides (strides: gait_features.run_features
+    of the run) of |the stride's - the normative stance's| (fractions of stance; gait_features.
+    propulsion_timing, report.normative_propulsion_timing of the speed class of target_speed).
+    A run with no complete stride misses each by NO_STRIDE_MISS."""
+    from .report import leg_length, normative_propulsion_timing, speed_class
+
+    if not strides:
+        return {"propulsion_onset": NO_STRIDE_MISS, "propulsion_peak": NO_STRIDE_MISS}
+    onset, peak = normative_propulsion_timing(speed_class(target_speed, leg_length(params)))
+    return {"propulsion_onset": float(np.mean([abs(f["propulsion_onset_stance"] - onset) for f in strides])),
+            "propulsion_peak": float(np.mean([abs(f["propulsion_peak_stance"] - peak) for f in strides]))}
+
+
 def normative_terms(params: Params, a: dict, weight: float, target_speed: float) -> dict:
     """How far a run's mean right-leg gait cycle lies from the normative one (data/normative, the
     speed class of target_speed; Fig. 4c and 4e make this comparison by eye): a tracking term in
@@ -167,7 +183,8 @@ def loop_terms(params: Params, duration: float) -> dict:
 def evaluate(params: Params, duration: float, target_speed: float,
              posture_weight: float = 0.0, timing_weight: float = 0.0, speed_weight: float = 10.0,
              rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0,
-             normative_weight: float = 0.0, strike_weight: float = 0.0) -> tuple[float, dict]:
+             normative_weight: float = 0.0, strike_weight: float = 0.0,
+             propulsion_timing_weight: float = 0.0) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -184,6 +201,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
            gait features)
          + normative_weight x the sum of normative_terms (BW and rad of RMS from the normative gait cycle)
          + strike_weight x strike_terms (m/s of backward heel velocity at the right heel's strikes)
+         + propulsion_timing_weight x the sum of propulsion_timing_terms (stance fractions by which the
+           horizontal force turns forwards and peaks away from the normative stance's)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     """
     from scbw_body.kinematics import PlanarKinematics, leg_angles
@@ -201,7 +220,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
-        if feature_weight or strike_weight:    # the last three right strides, measured once for both terms
+        if feature_weight or strike_weight or propulsion_timing_weight:   # the last three right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                       kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
         if feature_weight:
@@ -210,6 +229,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["normative"] = normative_terms(params, a, sim.weight, target_speed)
         if strike_weight:
             s["strike"] = strike_terms(strides)
+        if propulsion_timing_weight:
+            s["propulsion_timing"] = propulsion_timing_terms(params, strides, target_speed)
     finally:
         sim.close()
     if s["diverged"]:
@@ -231,6 +252,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         cost += normative_weight * sum(s["normative"].values())
     if strike_weight:
         cost += strike_weight * sum(s["strike"].values())
+    if propulsion_timing_weight:
+        cost += propulsion_timing_weight * sum(s["propulsion_timing"].values())
     if loop_weight:
         s["loops"] = loop_terms(params, duration)
         cost += loop_weight * sum(s["loops"].values())

@@ -83,10 +83,11 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     a0, off, a1 = stride
     fy = Fy[a0:off]
     width = max(1, int(round(VGRF_SMOOTH_S / dt)))
-    smooth = np.convolve(fy, np.ones(width) / width, mode="same")
+    moving_average = lambda y: np.convolve(y, np.ones(width) / width, mode="same")   # the contact model's ripple
+    smooth = moving_average(fy)
     fx = Fx[a0:off]
     n = len(fx)
-    onset, peak = propulsion_timing(np.convolve(fx, np.ones(width) / width, mode="same"))
+    onset, peak = propulsion_timing(moving_average(fx))
     ank = ankle[a0:a1]
     k_min = int(np.argmin(ank))
     stance_knee = knee[a0:off]

@@ -51,12 +51,16 @@ class CerebroCerebellarChannel:
         x_cb_dot = -self.i_r * x_cb + drive
         return self.g_k * x_cb + self.g_b * x_cb_dot         # Eq. 21
 
-    def descending(self, u_cb: np.ndarray, R_t: np.ndarray) -> np.ndarray:
+    def descending(self, u_cb: np.ndarray, R_t: np.ndarray, stance: np.ndarray | None = None) -> np.ndarray:
         """u_d = R_t W_C u_cb (Eq. 23), times output_scale (choice C19): (n, legs, 9).
 
-        With addition A3 (foot_placement_gain != 0), a leg in swing while the other stands
-        also gets the stance leg's u_cb through W_foot_placement."""
-        u_d = (R_t * u_cb)[..., None] * (self.output_scale * self.W_C)
+        `stance` (n, legs) is the gate that stands for R_t in Eq. 23 (choice C26): R_t itself
+        by default; with `cerebrocerebellum.legs = "leading"`, in double support only the leg
+        that touched down last (Supraspinal.leading_leg_gate). With addition A3
+        (foot_placement_gain != 0), a leg in swing (R_t = 0) while the other stands also gets
+        the stance leg's u_cb through W_foot_placement."""
+        gate = R_t if stance is None else stance
+        u_d = (gate * u_cb)[..., None] * (self.output_scale * self.W_C)
         if self.foot_placement_gain != 0.0:
             swing = (1.0 - R_t) * R_t[:, ::-1] * u_cb[:, ::-1]
             u_d = u_d + swing[..., None] * (self.output_scale * self.foot_placement_gain * self.W_foot_placement)

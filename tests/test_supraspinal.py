@@ -49,24 +49,25 @@ def test_ves_reaches_the_chosen_legs(params, legs, expected):
     np.testing.assert_array_equal(reached, np.array(expected) > 0)
 
 
-@pytest.mark.parametrize("legs, expected", [("stance", [True, True]), ("leading", [False, True])])
-def test_u_d_reaches_the_chosen_legs_in_double_support(params, legs, expected):
-    """Choice C26: Eq. 23's R_t gate, literally both legs in double support ("stance"), or only
-    the leg that touched down last ("leading", the paper's "the stance leg")."""
-    s = Supraspinal(params.with_values({"cerebrocerebellum.legs": legs}, origin="test"), np.zeros((2, 3)),
+@pytest.mark.parametrize("gain", [1.0, 0.4, 0.0])
+def test_u_d_reaches_the_trailing_leg_by_trailing_gain_in_double_support(params, gain):
+    """Choice C26: in double support the trailing leg (down first) gets trailing_gain of its u_d
+    (1: Eq. 23's R_t literally; 0: the paper's "the stance leg", one at a time), the leading leg all of it."""
+    s = Supraspinal(params.with_values({"cerebrocerebellum.trailing_gain": gain}, origin="test"), np.zeros((2, 3)),
                     np.zeros((2, 3)), 0.0, 0.0, np.array([1.0, 0.0]))
+    W = params.cerebrocerebellum.output_scale * params.cerebrocerebellum.W_C
     n = 30
     for w in range(12):                      # right foot down; the left touches down at window 4
         R = [1.0, 1.0] if w >= 4 else [1.0, 0.0]
         s.push_body(w * n, np.zeros((n, 2, 3)), np.zeros((n, 2, 3)), np.zeros(n), np.zeros(n), np.tile(R, (n, 1)))
         u, parts = s.descending((w + 1) * n, n)
-        if w == 2:                           # single support: the right leg alone, either way
-            np.testing.assert_array_equal(np.abs(parts["u_d"][-1]).sum(axis=1) > 0, [True, False])
+        if w == 2:                           # single support: the right leg alone, all of it
+            np.testing.assert_allclose(parts["u_d"][-1, 0], W * parts["u_cb"][-1, 0])
+            assert not parts["u_d"][-1, 1].any()
     # COM behind u_ref (y = 0 < 0.25 m): u_cb > 0 on both channels, and u_d = gate W_C u_cb
     assert np.all(parts["u_cb"][-1] > 0)
-    np.testing.assert_array_equal(np.abs(parts["u_d"][-1]).sum(axis=1) > 0, expected)
-    np.testing.assert_allclose(parts["u_d"][-1, 1], params.cerebrocerebellum.output_scale * params.cerebrocerebellum.W_C
-                               * parts["u_cb"][-1, 1])
+    np.testing.assert_allclose(parts["u_d"][-1, 1], W * parts["u_cb"][-1, 1])            # leading: all
+    np.testing.assert_allclose(parts["u_d"][-1, 0], gain * W * parts["u_cb"][-1, 0])     # trailing: the gain
 
 
 def test_foot_placement_A3_sends_the_stance_legs_u_cb_to_the_swing_legs_hip_muscles(params):

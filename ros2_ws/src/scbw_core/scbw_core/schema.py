@@ -207,7 +207,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "output_scale": num("", 0.0, 1e4),
         "foot_placement_gain": num("", -100.0, 100.0),
         "W_foot_placement": vec(9, "", -10.0, 10.0),
-        "legs": choice("stance", "leading"),
+        "trailing_gain": num("", 0.0, 1.0),
     },
     "vestibulospinal": {
         "k_p": num("", 0.0),

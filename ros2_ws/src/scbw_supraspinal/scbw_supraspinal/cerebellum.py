@@ -55,8 +55,8 @@ class CerebroCerebellarChannel:
         """u_d = R_t W_C u_cb (Eq. 23), times output_scale (choice C19): (n, legs, 9).
 
         `stance` (n, legs) is the gate that stands for R_t in Eq. 23 (choice C26): R_t itself
-        by default; with `cerebrocerebellum.legs = "leading"`, in double support only the leg
-        that touched down last (Supraspinal.leading_leg_gate). With addition A3
+        by default; with `cerebrocerebellum.trailing_gain` below 1, in double support the leg
+        that touched down first gets that fraction of its u_d (Supraspinal.descending). With addition A3
         (foot_placement_gain != 0), a leg in swing (R_t = 0) while the other stands also gets
         the stance leg's u_cb through W_foot_placement."""
         gate = R_t if stance is None else stance

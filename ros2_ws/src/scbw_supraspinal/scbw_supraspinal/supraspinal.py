@@ -26,7 +26,7 @@ class Supraspinal:
         self.trunk_contact = DelayLine([d.T_ves, d.T_ves, d.T_Rt, d.T_Rt], self.dt,
                                        [theta_tr0, theta_tr_dot0, *np.ravel(R_t0)])
         self.ves_legs = params.vestibulospinal.legs                             # choice C14
-        self.cb_legs = params.cerebrocerebellum.legs                            # choice C26
+        self.cb_trailing_gain = params.cerebrocerebellum.trailing_gain          # choice C26
         self.touchdown = np.zeros(2)            # step at which each leg's (delayed) R_t last rose
         self.R_prev = np.ravel(np.asarray(R_t0, dtype=float)).copy()
 
@@ -58,9 +58,12 @@ class Supraspinal:
         tc = self.trunk_contact.read(step0, n)
         R_t = tc[:, 2:]
         # the leading-leg gate keeps state across steps, so it is computed once and shared
-        leading = self.leading_leg_gate(step0, R_t) if "leading" in (self.cb_legs, self.ves_legs) else None
+        need = self.cb_trailing_gain != 1.0 or self.ves_legs == "leading"
+        leading = self.leading_leg_gate(step0, R_t) if need else None
         gates = {"stance": R_t, "leading": leading, "both": np.ones_like(R_t)}
-        u_d = self.cb.descending(u_cb, R_t, gates[self.cb_legs])              # Eq. 23 (choice C26)
+        # choice C26: in double support the trailing leg's u_d is scaled by trailing_gain (1: R_t literally)
+        cb_gate = R_t if leading is None else leading + self.cb_trailing_gain * (R_t - leading)
+        u_d = self.cb.descending(u_cb, R_t, cb_gate)                          # Eq. 23
         u_ves = self.ves.command(tc[:, 0], tc[:, 1])[:, None, :]              # Eq. 24
         u_ves = u_ves * gates[self.ves_legs][:, :, None]                      # (n, 2, 9), choice C14
         return u_d + u_ves, {"x_com_hat": y[:, :2], "u_cb": u_cb, "u_d": u_d, "u_ves": u_ves}

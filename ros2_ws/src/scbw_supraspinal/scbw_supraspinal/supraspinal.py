@@ -60,12 +60,17 @@ class Supraspinal:
         # the leading-leg gate keeps state across steps, so it is computed once and shared
         need = self.cb_trailing_gain != 1.0 or self.ves_legs == "leading"
         leading = self.leading_leg_gate(step0, R_t) if need else None
-        gates = {"stance": R_t, "leading": leading, "both": np.ones_like(R_t)}
         # choice C26: in double support the trailing leg's u_d is scaled by trailing_gain (1: R_t literally)
         cb_gate = R_t if leading is None else leading + self.cb_trailing_gain * (R_t - leading)
         u_d = self.cb.descending(u_cb, R_t, cb_gate)                          # Eq. 23
         u_ves = self.ves.command(tc[:, 0], tc[:, 1])[:, None, :]              # Eq. 24
-        u_ves = u_ves * gates[self.ves_legs][:, :, None]                      # (n, 2, 9), choice C14
+        if self.ves_legs == "stance":                                         # choice C14
+            ves_gate = R_t
+        elif self.ves_legs == "leading":
+            ves_gate = leading
+        else:
+            ves_gate = np.ones_like(R_t)
+        u_ves = u_ves * ves_gate[:, :, None]                                  # (n, 2, 9)
         return u_d + u_ves, {"x_com_hat": y[:, :2], "u_cb": u_cb, "u_d": u_d, "u_ves": u_ves}
 
 

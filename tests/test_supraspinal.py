@@ -86,3 +86,49 @@ def test_foot_placement_A3_sends_the_stance_legs_u_cb_to_the_swing_legs_hip_musc
     expected[0, 1] = 0.3 * g * 2.5 * on.W_foot_placement               # left swings: the right leg's u_cb (C19 scale 2.5)
     np.testing.assert_allclose(added, expected, atol=1e-15)
     assert on.W_foot_placement[0] > 0 > on.W_foot_placement[1]        # IP excited, GM inhibited
+
+
+def test_shank_reading_C27_is_the_shank_pitch_of_the_kinematics(params):
+    """Choice C27: Eq. 18's theta_a read as the shank's pitch. Checked against the body's own
+    segment pitches (PlanarKinematics) at postures with the heel raised, and against the joint
+    angle with the foot flat; the rates against a finite difference."""
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics, leg_angles, q_from_leg_angles
+    from scbw_supraspinal.com_estimate import shank_pitch_reading
+
+    kin = PlanarKinematics(from_params(params))
+    rng = np.random.default_rng(27)
+    for _ in range(5):
+        theta = rng.uniform([-0.4, -0.6, -0.3], [0.3, 0.0, 0.5], size=(2, 3))
+        phi_tr = rng.uniform(-0.2, 0.3)
+        q = np.array(q_from_leg_angles(0.0, 0.9, phi_tr, theta))
+        th, _ = shank_pitch_reading(leg_angles(q)[None], np.zeros((1, 2, 3)), np.array([phi_tr]), np.zeros(1))
+        for leg, (_, phi_shank, phi_foot) in enumerate(kin.segment_pitches(q)):
+            assert th[0, leg, 0] == pytest.approx(phi_shank, abs=1e-12)
+            assert abs(phi_foot) > 1e-3                 # a pitched foot: the two readings differ
+            np.testing.assert_array_equal(th[0, leg, 1:], theta[leg, 1:])
+    flat = np.array([[0.2, -0.1, 0.05], [-0.1, -0.3, 0.2]])     # both feet flat: trunk pitch = sum of the angles
+    th, _ = shank_pitch_reading(flat[None], np.zeros((1, 2, 3)), np.array([flat[0].sum()]), np.zeros(1))
+    assert th[0, 0, 0] == pytest.approx(flat[0, 0])
+    dt = 1e-6
+    rate = np.array([[0.5, -1.0, 2.0], [-0.3, 0.4, 1.1]])
+    th0, thd = shank_pitch_reading(flat[None], rate[None], np.array([0.1]), np.array([0.7]))
+    th1, _ = shank_pitch_reading((flat + dt * rate)[None], rate[None], np.array([0.1 + 0.7 * dt]), np.zeros(1))
+    np.testing.assert_allclose(thd[0], (th1[0] - th0[0]) / dt, atol=1e-6)
+
+
+@pytest.mark.parametrize("reading", ["joint", "shank"])
+def test_x_com_hat_reads_the_chosen_ankle_angle_T_spr_later(params, reading):
+    """Eq. 19 with choice C27: a raised heel (foot pitch 0.3 rad) pushed at step 0 reaches
+    x_com_hat T_spr later, through the joint angle or through the shank's pitch."""
+    p = params.with_values({"cerebrocerebellum.ankle_angle": reading}, origin="test")
+    theta = np.array([[0.1, -0.2, 0.15], [0.0, -0.5, 0.3]])
+    phi_foot = 0.3
+    phi_tr = phi_foot + theta[0].sum()
+    s = Supraspinal(p, theta, np.zeros((2, 3)), phi_tr, 0.0, np.array([1.0, 0.0]))
+    n = int(round(p.delays.T_spr.max() / p.simulation.dt)) + 1
+    s.push_body(0, np.repeat(theta[None], n, 0), np.zeros((n, 2, 3)), np.full(n, phi_tr), np.zeros(n),
+                np.tile([1.0, 0.0], (n, 1)))
+    _, parts = s.descending(n - 1, 1)
+    ankle = theta[0, 0] + (phi_foot if reading == "shank" else 0.0)
+    assert parts["x_com_hat"][0, 0] == pytest.approx(p.cerebrocerebellum.p @ [ankle, theta[0, 1], theta[0, 2]])

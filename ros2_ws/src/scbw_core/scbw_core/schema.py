@@ -208,6 +208,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "foot_placement_gain": num("", -100.0, 100.0),
         "W_foot_placement": vec(9, "", -10.0, 10.0),
         "trailing_gain": num("", 0.0, 1.0),
+        "ankle_angle": choice("joint", "shank"),
     },
     "vestibulospinal": {
         "k_p": num("", 0.0),

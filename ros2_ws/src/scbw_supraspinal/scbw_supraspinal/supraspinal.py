@@ -8,7 +8,7 @@ import numpy as np
 from scbw_core.delay_line import DelayLine, window_steps
 
 from .cerebellum import CerebroCerebellarChannel
-from .com_estimate import x_com_hat
+from .com_estimate import shank_pitch_reading, x_com_hat
 from .vestibulospinal import VestibulospinalReflex
 
 
@@ -18,6 +18,10 @@ class Supraspinal:
         self.dt = params.simulation.dt
         d = params.delays
         self.cb = CerebroCerebellarChannel(params)
+        self.shank_reading = params.cerebrocerebellum.ankle_angle == "shank"     # choice C27
+        if self.shank_reading:
+            theta0, theta_dot0 = shank_pitch_reading(np.reshape(theta0, (1, 2, 3)), np.reshape(theta_dot0, (1, 2, 3)),
+                                                     np.atleast_1d(theta_tr0), np.atleast_1d(theta_tr_dot0))
         self.ves = VestibulospinalReflex(params)
         # joint angles and rates of both legs, delayed by T_spr (Eq. 19)
         self.theta_spr = DelayLine(np.tile(d.T_spr, 4), self.dt,
@@ -32,6 +36,9 @@ class Supraspinal:
 
     def push_body(self, step0: int, theta, theta_dot, theta_tr, theta_tr_dot, R_t) -> None:
         n = theta.shape[0]
+        if self.shank_reading:                  # choice C27: Eq. 18's theta_a as the shank's pitch
+            theta, theta_dot = shank_pitch_reading(np.reshape(theta, (n, 2, 3)), np.reshape(theta_dot, (n, 2, 3)),
+                                                   theta_tr, theta_tr_dot)
         self.theta_spr.push(step0, np.concatenate([theta.reshape(n, 6), theta_dot.reshape(n, 6)], axis=1))
         self.trunk_contact.push(step0, np.column_stack([theta_tr, theta_tr_dot, R_t]))
 

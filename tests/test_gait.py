@@ -1,7 +1,7 @@
 """The gait of normal walking has the features of the paper's Section 3.1, on a fresh run.
 
 The acceptance numbers are asserted as the walking issue states them. The fitted gait walks
-30 s at 1.29 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
+30 s at 1.32 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
 Findings): the tests it does not pass yet are marked xfail(strict=True), so they still run,
 still report, and fail the suite the day they start passing, which is when the marker must go."""
 from __future__ import annotations
@@ -16,9 +16,9 @@ from scbw_body.kinematics import leg_angles
 
 SECONDS = 15.0
 NOT_YET = pytest.mark.xfail(strict=True, reason="the fitted gait does not have this yet (docs/MODEL.md, Findings)")
-TRANSIENT = pytest.mark.xfail(strict=True, reason="at 0.25 s halving dt moves the hip by 0.2 mm, but the default's "
-                              "start transient amplifies that to 7.6-11.5 mm from 0.5 s on; over 30 s both steps "
-                              "walk the same gait (docs/MODEL.md, Findings)")
+TRANSIENT = pytest.mark.xfail(strict=True, reason="halving dt moves the hip by at most 0.67 mm in the first second "
+                              "(2 mm allowed), but halving it again moves it by up to 1.07 mm, not less; over 30 s "
+                              "both steps walk the same gait (docs/MODEL.md, Findings)")
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +58,6 @@ def test_vertical_ground_reaction_has_two_peaks_per_stance(walk):
         assert gf.feature_checks(f)["vgrf_two_peaks"]
 
 
-@NOT_YET
 def test_horizontal_ground_reaction_brakes_then_propels(walk):
     for f in walk["features"]:
         assert f["braking_bw"] < -gf.HORIZONTAL_MIN, f["braking_bw"]       # the ground pushes back

@@ -175,13 +175,16 @@ def test_the_rms_feature_normative_strike_and_loop_weights_price_their_terms(nor
     assert set(sn["normative"]) == {"grf_bw", "joints_rad"} and min(sn["normative"].values()) > 0.1
     assert c_norm - base == pytest.approx(50.0 * sum(sn["normative"].values()))
     c_strike, ss = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
-    # the default's heel, over its first 6 s (0.6 m/s; 0.2 m/s once the gait has settled): slower than stage 9's
-    assert set(ss["strike"]) == {"heel_retraction_mps"} and 0.0 <= ss["strike"]["heel_retraction_mps"] < 1.0
+    assert set(ss["strike"]) == {"heel_retraction_mps"} and ss["strike"]["heel_retraction_mps"] >= 0.0
     assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
+    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.6 m/s over the first 6 s, 0.2 m/s once settled
+    still = load_scenario("normal_walking_paper_epochs")   # stage 25's heel lands about still (docs/MODEL.md, Findings)
+    _, ss = evaluate(still, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
+    assert ss["strike"]["heel_retraction_mps"] < 0.2
     stiff = load_scenario("normal_walking_paper_stiffness")    # its heel lands sliding back (docs/MODEL.md, Findings)
     stiff_base, _ = evaluate(stiff, 6.0, 1.2, rms_weight=0.0)
     c_strike, ss = evaluate(stiff, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
-    assert ss["strike"]["heel_retraction_mps"] > 1.0
+    assert ss["strike"]["heel_retraction_mps"] > 1.0 and default_heel < 0.5 * ss["strike"]["heel_retraction_mps"]
     assert c_strike - stiff_base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
     c_prop, sp = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, propulsion_timing_weight=30.0)
     # the default turns forwards at 0.20 of stance (normative 0.53) and peaks at 0.42-0.44 (0.87): docs/MODEL.md

@@ -172,6 +172,12 @@ def test_feature_checks_and_misses_on_a_made_up_stride():
     assert m["early_stance_knee"] == pytest.approx(gf.EARLY_KNEE_MIN)        # a straight knee
     assert m["swing_knee"] == pytest.approx(gf.SWING_KNEE_MIN)
     assert m["push_off_valley"] == 0.0 and m["vgrf_two_peaks"] == 0.0
+    # the valley at toe-off has no excess; a foot dropping deeper at 0.9 s (late swing) has the difference
+    assert f["push_off_excess_rad"] == 0.0
+    dropping = ankle - 0.5 * np.exp(-((t - 0.9) / 0.02) ** 2)
+    d = gf.stride_features(Fy, Fx, dropping, knee, dt, (0, off, n))
+    assert not gf.feature_checks(d)["push_off_valley"] and d["push_off_from_toe_off"] == pytest.approx(0.3, abs=0.01)
+    assert d["push_off_excess_rad"] == pytest.approx(0.5 - 0.4, abs=1e-3)
     # a touch-and-go of two samples (a tuning candidate that stumbles) still gives finite misses
     brief = gf.stride_features(Fy, Fx, ankle, knee, dt, (100, 102, n))
     assert Fx[100] != 0.0 and knee[100] != 0.0

@@ -152,10 +152,10 @@ def test_the_speed_weight_prices_each_m_per_s_away_from_the_target(normal_walkin
     assert bad.returncode == 2 and "--speed-weight" in bad.stderr and "Traceback" not in bad.stderr
 
 
-def test_the_rms_feature_normative_strike_and_loop_weights_price_their_terms(normal_walking):
+def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_terms(normal_walking):
     """rms_weight prices each degree of limit-cycle RMS; feature_weight the gait features' misses;
     normative_weight the RMS from the normative gait cycle; strike_weight the heel's backward
-    velocity at its strikes; loop_weight the ablation runs' survival
+    velocity at its strikes; valley_weight the ankle's plantarflexion beyond its toe-off valley; loop_weight the ablation runs' survival
     beyond half their time: 0 for a body that falls in the first half either way, 0.5 each for
     one that stands to the end."""
     from scbw_bringup.tune import LOOP_KEYS, evaluate, loop_terms
@@ -190,6 +190,10 @@ def test_the_rms_feature_normative_strike_and_loop_weights_price_their_terms(nor
     # the default turns forwards at 0.20 of stance (normative 0.53) and peaks at 0.42-0.44 (0.87): docs/MODEL.md
     assert sp["propulsion_timing"]["propulsion_onset"] > 0.2 and sp["propulsion_timing"]["propulsion_peak"] > 0.3
     assert c_prop - base == pytest.approx(30.0 * sum(sp["propulsion_timing"].values()))
+    c_valley, sv = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, valley_weight=40.0)
+    # the default's foot drops to -25 deg in late swing, about 20 deg below its toe-off angle: docs/MODEL.md
+    assert set(sv["valley"]) == {"push_off_excess_rad"} and sv["valley"]["push_off_excess_rad"] > np.radians(10.0)
+    assert c_valley - base == pytest.approx(40.0 * sv["valley"]["push_off_excess_rad"])
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
     assert loop_terms(collapsing, 6.0) == {k: 0.0 for k in LOOP_KEYS}
     stays_up = loop_terms(normal_walking, 0.3)              # nobody falls in 0.3 s: 0.5 each
@@ -281,6 +285,16 @@ def test_the_propulsion_timing_term_is_the_distance_from_the_normative_stance(no
     assert propulsion_timing_terms(normal_walking, human, 1.2) == {"propulsion_onset": 0.0, "propulsion_peak": 0.0}
     assert propulsion_timing_terms(normal_walking, [], 1.2) == {"propulsion_onset": NO_STRIDE_MISS,
                                                                 "propulsion_peak": NO_STRIDE_MISS}
+
+
+def test_the_valley_term_is_the_mean_excess_of_the_strides():
+    """valley_terms: the mean push_off_excess_rad of the strides, NO_STRIDE_MISS without one."""
+    from scbw_bringup.tune import NO_STRIDE_MISS, valley_terms
+
+    assert valley_terms([{"push_off_excess_rad": 0.1}, {"push_off_excess_rad": 0.3}]) == {
+        "push_off_excess_rad": pytest.approx(0.2)}
+    assert valley_terms([{"push_off_excess_rad": 0.0}]) == {"push_off_excess_rad": 0.0}
+    assert valley_terms([]) == {"push_off_excess_rad": NO_STRIDE_MISS}
 
 
 def test_a_candidate_whose_cost_is_not_a_number_ranks_as_diverged(normal_walking, monkeypatch):

@@ -79,7 +79,10 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     Returns vgrf_peaks (indices into stance), braking_bw / propulsion_bw (mean F_x of the early /
     late stance), propulsion_onset_stance / propulsion_peak_stance (propulsion_timing of F_x, moving
     average as for the vertical peaks), push_off_from_toe_off (|deepest plantarflexion - toe-off| / stride),
-    push_off_depth_rad, early_knee_flexion_rad, swing_knee_flexion_rad."""
+    push_off_depth_rad, push_off_excess_rad (how much deeper, rad, the stride's deepest plantarflexion is
+    than the deepest within PUSH_OFF_TIMING of a stride around toe-off: 0 when the valley lies there; unlike
+    push_off_from_toe_off it changes smoothly as a late-swing drop of the foot and the toe-off valley trade
+    places), early_knee_flexion_rad, swing_knee_flexion_rad."""
     a0, off, a1 = stride
     fy = Fy[a0:off]
     width = max(1, int(round(VGRF_SMOOTH_S / dt)))
@@ -90,6 +93,8 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     onset, peak = propulsion_timing(moving_average(fx))
     ank = ankle[a0:a1]
     k_min = int(np.argmin(ank))
+    window = int(PUSH_OFF_TIMING * (a1 - a0))        # samples either side of toe-off
+    near_toe_off = ank[max(0, off - a0 - window):off - a0 + window + 1]
     stance_knee = knee[a0:off]
     p = peaks(smooth, VGRF_PEAK_PROMINENCE)
     early = lambda fraction: max(1, int(fraction * n))   # samples; a stance of a few samples still has one
@@ -103,6 +108,7 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
         "propulsion_peak_stance": peak,
         "push_off_from_toe_off": abs((a0 + k_min) - off) / (a1 - a0),
         "push_off_depth_rad": float(ank[:off - a0].mean() - ank[k_min]),
+        "push_off_excess_rad": float(near_toe_off.min() - ank[k_min]),
         "early_knee_flexion_rad": float(-stance_knee[:early(EARLY_STANCE_FRACTION)].min()),
         "swing_knee_flexion_rad": float(-knee[off:a1].min()),
     }
@@ -163,7 +169,7 @@ def run_features(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight
 
 
 MEASURES = ("braking_bw", "propulsion_bw", "propulsion_onset_stance", "propulsion_peak_stance", "push_off_from_toe_off",
-            "push_off_depth_rad", "early_knee_flexion_rad", "swing_knee_flexion_rad")
+            "push_off_depth_rad", "push_off_excess_rad", "early_knee_flexion_rad", "swing_knee_flexion_rad")
 
 
 def features_summary(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight: float, dt: float,

@@ -116,6 +116,19 @@ def strike_terms(strides: list[dict]) -> dict:
     return {"heel_retraction_mps": float(np.mean([max(0.0, -f["heel_strike_velocity_mps"][0]) for f in strides]))}
 
 
+def valley_terms(strides: list[dict]) -> dict:
+    """How far the ankle's deepest plantarflexion lies from the push-off valley of Section 3.1
+    (docs/MODEL.md, Findings: the swing foot drops in late swing, deeper than it plantarflexes at
+    toe-off): push_off_excess_rad, the mean over the last three right strides (strides:
+    gait_features.run_features of the run) of gait_features' push_off_excess_rad (rad the stride's
+    deepest plantarflexion lies below the deepest around toe-off). 0 when each stride's valley is at
+    toe-off; it shrinks smoothly as the toe-off valley deepens or the late-swing drop lifts, where the
+    feature term's stride-fraction miss jumps. A run with no complete stride misses it by NO_STRIDE_MISS."""
+    if not strides:
+        return {"push_off_excess_rad": NO_STRIDE_MISS}
+    return {"push_off_excess_rad": float(np.mean([f["push_off_excess_rad"] for f in strides]))}
+
+
 def propulsion_timing_terms(params: Params, strides: list[dict], target_speed: float) -> dict:
     """How far in stance the run's propulsion lies from the normative one (docs/MODEL.md, Findings:
     the default's horizontal force turns forwards and peaks half a stance early): propulsion_onset and
@@ -184,7 +197,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              posture_weight: float = 0.0, timing_weight: float = 0.0, speed_weight: float = 10.0,
              rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0,
              normative_weight: float = 0.0, strike_weight: float = 0.0,
-             propulsion_timing_weight: float = 0.0) -> tuple[float, dict]:
+             propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -203,6 +216,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + strike_weight x strike_terms (m/s of backward heel velocity at the right heel's strikes)
          + propulsion_timing_weight x the sum of propulsion_timing_terms (stance fractions by which the
            horizontal force turns forwards and peaks away from the normative stance's)
+         + valley_weight x valley_terms (rad by which the deepest plantarflexion lies below the deepest
+           around toe-off)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     """
     from scbw_body.kinematics import PlanarKinematics, leg_angles
@@ -220,7 +235,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
-        if feature_weight or strike_weight or propulsion_timing_weight:   # the last three right strides, measured once
+        if feature_weight or strike_weight or propulsion_timing_weight or valley_weight:   # the last three right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                       kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
         if feature_weight:
@@ -231,6 +246,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["strike"] = strike_terms(strides)
         if propulsion_timing_weight:
             s["propulsion_timing"] = propulsion_timing_terms(params, strides, target_speed)
+        if valley_weight:
+            s["valley"] = valley_terms(strides)
     finally:
         sim.close()
     if s["diverged"]:
@@ -254,6 +271,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         cost += strike_weight * sum(s["strike"].values())
     if propulsion_timing_weight:
         cost += propulsion_timing_weight * sum(s["propulsion_timing"].values())
+    if valley_weight:
+        cost += valley_weight * sum(s["valley"].values())
     if loop_weight:
         s["loops"] = loop_terms(params, duration)
         cost += loop_weight * sum(s["loops"].values())

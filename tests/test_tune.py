@@ -288,13 +288,15 @@ def test_the_propulsion_timing_term_is_the_distance_from_the_normative_stance(no
 
 
 def test_the_valley_term_is_the_mean_excess_of_the_strides():
-    """valley_terms: the mean push_off_excess_rad of the strides, NO_STRIDE_MISS without one."""
+    """valley_terms: the mean push_off_excess_rad of the strides, NO_STRIDE_MISS without one or for a
+    run that fell."""
     from scbw_bringup.tune import NO_STRIDE_MISS, valley_terms
 
     assert valley_terms([{"push_off_excess_rad": 0.1}, {"push_off_excess_rad": 0.3}]) == {
         "push_off_excess_rad": pytest.approx(0.2)}
     assert valley_terms([{"push_off_excess_rad": 0.0}]) == {"push_off_excess_rad": 0.0}
     assert valley_terms([]) == {"push_off_excess_rad": NO_STRIDE_MISS}
+    assert valley_terms([{"push_off_excess_rad": 0.0}], fell=True) == {"push_off_excess_rad": NO_STRIDE_MISS}
 
 
 def test_a_candidate_whose_cost_is_not_a_number_ranks_as_diverged(normal_walking, monkeypatch):

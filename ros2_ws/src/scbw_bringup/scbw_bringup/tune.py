@@ -116,15 +116,17 @@ def strike_terms(strides: list[dict]) -> dict:
     return {"heel_retraction_mps": float(np.mean([max(0.0, -f["heel_strike_velocity_mps"][0]) for f in strides]))}
 
 
-def valley_terms(strides: list[dict]) -> dict:
+def valley_terms(strides: list[dict], fell: bool = False) -> dict:
     """How far the ankle's deepest plantarflexion lies from the push-off valley of Section 3.1
     (docs/MODEL.md, Findings: the swing foot drops in late swing, deeper than it plantarflexes at
     toe-off): push_off_excess_rad, the mean over the last three right strides (strides:
     gait_features.run_features of the run) of gait_features' push_off_excess_rad (rad the stride's
     deepest plantarflexion lies below the deepest around toe-off). 0 when each stride's valley is at
     toe-off; it shrinks smoothly as the toe-off valley deepens or the late-swing drop lifts, where the
-    feature term's stride-fraction miss jumps. A run with no complete stride misses it by NO_STRIDE_MISS."""
-    if not strides:
+    feature term's stride-fraction miss jumps. A run that falls, or has no complete stride, misses it by
+    NO_STRIDE_MISS, more than a walk's (the default's 0.357): the strides before a fall, a stumble, must not
+    earn the term."""
+    if fell or not strides:
         return {"push_off_excess_rad": NO_STRIDE_MISS}
     return {"push_off_excess_rad": float(np.mean([f["push_off_excess_rad"] for f in strides]))}
 
@@ -247,7 +249,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if propulsion_timing_weight:
             s["propulsion_timing"] = propulsion_timing_terms(params, strides, target_speed)
         if valley_weight:
-            s["valley"] = valley_terms(strides)
+            s["valley"] = valley_terms(strides, s["fell"])
     finally:
         sim.close()
     if s["diverged"]:

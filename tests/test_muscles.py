@@ -57,3 +57,27 @@ def test_forces_stay_physiological_at_full_activation(params):
     stress = F[0] / params.muscles.PCA                          # N/cm^2
     assert np.all(stress > 0)
     assert np.all(stress < 150.0), dict(zip(MUSCLES, stress.round(1)))
+
+
+def test_a_slack_muscle_pulls_while_it_lengthens_fast_unless_deviation_D5(params):
+    """Eq. 7, F_p = [K_p (l_eq - l) - B_p dl/dt]_+, with no activation: GC 1 cm short of its rest
+    length (ankle plantarflexed 0.25 rad) while the knee extends at 20 rad/s lengthens at 1 m/s, so the
+    viscous term outweighs the slack and it pulls with 0.09 K_p (the late-swing foot drop, docs/MODEL.md).
+    With muscles.slack_viscosity = false (deviation D5) a slack muscle has no passive force; a
+    stretched one pulls the same either way."""
+    gc = MUSCLES.index("GC")
+    slack, fast = np.array([[-0.25, 0.0, 0.0]]), np.array([[0.0, 20.0, 0.0]])
+    stretched = np.array([[0.25, 0.0, 0.0]])
+    paper = MuscleModel(params)
+    d5 = MuscleModel(params.with_values({"muscles.slack_viscosity": False}, origin="test"))
+    K_p = paper.K_p[gc]
+    assert paper.A_T[0, gc] * (slack[0, 0] - paper.Theta_eq[0]) == pytest.approx(0.01)       # l - l_eq: 1 cm short
+    F, _ = paper.step(slack, fast, np.zeros((1, 9)))
+    assert F[0, gc] == pytest.approx(K_p * (-0.01 + 0.1 * 1.0), rel=1e-9) and F[0, gc] > 0.0
+    F, tau = d5.step(slack, fast, np.zeros((1, 9)))
+    assert F[0, gc] == 0.0
+    F_still, _ = paper.step(slack, np.zeros((1, 3)), np.zeros((1, 9)))
+    assert F_still[0, gc] == 0.0                                                             # slack and still: none
+    F_paper, _ = paper.step(stretched, fast, np.zeros((1, 9)))
+    F_d5, _ = d5.step(stretched, fast, np.zeros((1, 9)))
+    assert F_d5[0, gc] == F_paper[0, gc] == pytest.approx(K_p * (0.01 + 0.1 * 1.0), rel=1e-9)

@@ -98,7 +98,7 @@ def obstacle_boxes(params) -> np.ndarray:
 # rows of BodyModel.mus (muscle constants, 9 columns)
 A_ANKLE, A_KNEE, A_HIP, KP, BP, KACT, BACT, ACT_LEN, THETA_EQ, ABG = range(10)
 # layout of BodyModel.coeffs
-K_K, B_K, TH_MIN, TH_MAX, K_GY, B_GY, K_GX, B_GX, MU_K, MU_S, ANK_ON, ANK_MIN, ANK_MAX, ANK_K, ANK_B = range(15)
+K_K, B_K, TH_MIN, TH_MAX, K_GY, B_GY, K_GX, B_GX, MU_K, MU_S, ANK_ON, ANK_MIN, ANK_MAX, ANK_K, ANK_B, SLACK_VISC = range(16)
 
 
 @njit
@@ -138,7 +138,7 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
             theta_dot[leg, j] = qd[b + 2 - j]
     tau = np.empty((2, 3))
     muscle_step(theta, theta_dot, mus[THETA_EQ, :3], mus[A_ANKLE:A_HIP + 1], mus[KP], mus[BP],
-                K_A, B_A, dl_act, rec_F[i], tau)
+                K_A, B_A, dl_act, coeffs[SLACK_VISC] != 0.0, rec_F[i], tau)
     Q[0] = 0.0
     Q[1] = 0.0
     Q[2] = 0.0
@@ -210,7 +210,8 @@ class BodyModel:
                               np.r_[m.alpha, m.beta, m.gamma, pad]])
         al = params.ankle_limit
         self.coeffs = np.array([k.K_k, k.B_k, k.theta_min, k.theta_max, *self.ground.coeffs,
-                                1.0 if al.enabled else 0.0, al.theta_min, al.theta_max, al.K, al.B])
+                                1.0 if al.enabled else 0.0, al.theta_min, al.theta_max, al.K, al.B,
+                                1.0 if m.slack_viscosity else 0.0])
         self._fall_limits = fall_limits(params)
         self.q0, self.qd0 = initial_state(params, self.kin)
         self.body.reset(self.q0, self.qd0)

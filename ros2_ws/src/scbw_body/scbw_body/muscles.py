@@ -36,11 +36,14 @@ def activation_terms(act, K_ACT, B_ACT, alpha, beta, gamma, act_length, K_A, B_A
 
 
 @njit
-def muscle_step(theta, theta_dot, Theta_eq, A_T, K_p, B_p, K_A, B_A, dl_act, F, tau):
+def muscle_step(theta, theta_dot, Theta_eq, A_T, K_p, B_p, K_A, B_A, dl_act, slack_viscosity, F, tau):
     """Forces F (legs, 9) in N and joint torques tau (legs, 3) in Nm of each leg's muscles.
 
     theta, theta_dot (legs, 3): joint angles [ankle, knee, hip] and rates; K_A, B_A, dl_act
     (legs, 9): Eq. 9 and l(act) - l_eq of the current activations (MuscleModel.activation_terms).
+    slack_viscosity: True, Eq. 7 as printed, the bracket around stiffness and viscosity together, so a
+    muscle shorter than l_eq still pulls while it lengthens fast; False (deviation D5): a muscle
+    shorter than l_eq has no passive force.
     """
     for leg in range(theta.shape[0]):
         for j in range(3):
@@ -52,6 +55,8 @@ def muscle_step(theta, theta_dot, Theta_eq, A_T, K_p, B_p, K_A, B_A, dl_act, F, 
                 dl += A_T[j, m] * (theta[leg, j] - Theta_eq[j])
                 dl_dot += A_T[j, m] * theta_dot[leg, j]
             F_p = -K_p[m] * dl - B_p[m] * dl_dot                       # Eq. 7
+            if dl > 0.0 and not slack_viscosity:                       # deviation D5: slack, no passive force
+                F_p = 0.0
             if F_p < 0.0:
                 F_p = 0.0
             stretch = dl_act[leg, m] - dl                              # Eq. 8: [l(act) - l]_+
@@ -78,6 +83,7 @@ class MuscleModel:
         self.alpha, self.beta, self.gamma = m.alpha, m.beta, m.gamma
         self.act_length = m.act_length.copy()
         self.Theta_eq = m.Theta_eq.copy()
+        self.slack_viscosity = bool(m.slack_viscosity)
 
 
     def activation_terms(self, act: np.ndarray):
@@ -97,5 +103,6 @@ class MuscleModel:
         K_A, B_A, dl_act = self.activation_terms(np.atleast_2d(np.asarray(act, float)))
         F = np.empty((theta.shape[0], 9))
         tau = np.empty((theta.shape[0], 3))
-        muscle_step(theta, theta_dot, self.Theta_eq, self.A_T, self.K_p, self.B_p, K_A, B_A, dl_act, F, tau)
+        muscle_step(theta, theta_dot, self.Theta_eq, self.A_T, self.K_p, self.B_p, K_A, B_A, dl_act,
+                    self.slack_viscosity, F, tau)
         return F, tau

@@ -64,7 +64,7 @@ def equilibrium(muscles: MuscleModel, act: np.ndarray, lock, theta0: np.ndarray,
 
     def torque(th):
         muscle_step(th[None, :], zero, muscles.Theta_eq, muscles.A_T, muscles.K_p, muscles.B_p, K_A, B_A, dl_act,
-                    F, tau)
+                    muscles.slack_viscosity, F, tau)
         t = tau[0].copy()
         t[1] += knee_lock_torque(th[1], 0.0, *lock)
         return t

@@ -148,6 +148,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "ankle_stiffness": pos("Nm/rad"),
         "act_length": vec(9, "m", 0.0, 5.0),
         "Theta_eq": vec(3, "rad", -3.2, 3.2),
+        "slack_viscosity": FLAG,
     },
     "knee_lock": {
         "theta_min": num("rad", -3.2, 0.0),

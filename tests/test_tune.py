@@ -299,6 +299,24 @@ def test_the_valley_term_is_the_mean_excess_of_the_strides():
     assert valley_terms([{"push_off_excess_rad": 0.0}], fell=True) == {"push_off_excess_rad": NO_STRIDE_MISS}
 
 
+def test_with_falls_miss_features_a_fall_earns_no_feature_credit(normal_walking):
+    """feature_terms of a run that fell, with fell passed, are NO_STRIDE_MISS each, whatever its strides;
+    evaluate passes it only with falls_miss_features: a body that falls in 2 s then costs more."""
+    from scbw_bringup import gait_features as gf
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, feature_terms
+
+    good = [{"vgrf_peaks": [1, 8], "stance_samples": 10, "braking_bw": -0.1, "propulsion_bw": 0.1,
+             "push_off_from_toe_off": 0.0, "push_off_depth_rad": 0.5, "early_knee_flexion_rad": 0.1,
+             "swing_knee_flexion_rad": 1.0}]
+    assert feature_terms(good) == {k: 0.0 for k in gf.FEATURES}
+    assert feature_terms(good, fell=True) == {k: NO_STRIDE_MISS for k in gf.FEATURES}
+    collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
+    c, s = evaluate(collapsing, 3.0, 1.2, feature_weight=100.0)
+    c_strict, s_strict = evaluate(collapsing, 3.0, 1.2, feature_weight=100.0, falls_miss_features=True)
+    assert s["fell"] and s_strict["features"] == {k: NO_STRIDE_MISS for k in gf.FEATURES}
+    assert c_strict - c == pytest.approx(100.0 * sum(NO_STRIDE_MISS - v for v in s["features"].values()))
+
+
 def test_a_candidate_whose_cost_is_not_a_number_ranks_as_diverged(normal_walking, monkeypatch):
     """CMA-ES ranks costs; a NaN (e.g. from a feature of an empty stance) must not rank anywhere:
     evaluate() and, as a backstop, the worker give it DIVERGED_COST."""

@@ -165,6 +165,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="weight of the valley term (rad by which the right ankle's deepest plantarflexion lies "
                            "below the deepest within 0.15 of a stride around toe-off, mean of the last three "
                            "strides); 0 = off")
+    tune.add_argument("--falls-miss-features", action="store_true",
+                      help="a run that falls misses each gait-feature term by 1 (as a run without a stride), so "
+                           "the strides before a fall earn nothing; off by default, as tuning stages 1-42 ran")
     tune.add_argument("--start-perturbation", type=non_negative_float, default=0.0, metavar="RAD",
                       help="also run every candidate from three starts with one hip angle changed (right hip +RAD "
                            "and -RAD, left hip +RAD); "
@@ -294,7 +297,8 @@ def cmd_tune(args) -> int:
                 posture_weight=args.posture_weight, timing_weight=args.timing_weight, speed_weight=args.speed_weight,
                 rms_weight=args.rms_weight, feature_weight=args.feature_weight, loop_weight=args.loop_weight,
                 normative_weight=args.normative_weight, strike_weight=args.strike_weight,
-                propulsion_timing_weight=args.propulsion_timing_weight, valley_weight=args.valley_weight)
+                propulsion_timing_weight=args.propulsion_timing_weight, valley_weight=args.valley_weight,
+                falls_miss_features=args.falls_miss_features)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

@@ -94,13 +94,14 @@ def hip_correlation(q: np.ndarray) -> float:
     return float(np.corrcoef(r, l)[0, 1])
 
 
-def feature_terms(strides: list[dict]) -> dict:
+def feature_terms(strides: list[dict], fell: bool = False) -> dict:
     """By how much a run misses the paper's Section 3.1 gait features (gait_features.feature_misses),
     each the mean over its last three right strides (strides: gait_features.run_features of the run);
-    a run with no complete stride misses each by NO_STRIDE_MISS."""
+    a run with no complete stride, or one that fell when fell is passed (evaluate's
+    falls_miss_features), misses each by NO_STRIDE_MISS."""
     from . import gait_features as gf
 
-    misses = [gf.feature_misses(f) for f in strides]
+    misses = [] if fell else [gf.feature_misses(f) for f in strides]
     return {k: float(np.mean([m[k] for m in misses])) if misses else NO_STRIDE_MISS for k in gf.FEATURES}
 
 
@@ -199,7 +200,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
              posture_weight: float = 0.0, timing_weight: float = 0.0, speed_weight: float = 10.0,
              rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0,
              normative_weight: float = 0.0, strike_weight: float = 0.0,
-             propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0) -> tuple[float, dict]:
+             propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
+             falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -220,6 +222,9 @@ def evaluate(params: Params, duration: float, target_speed: float,
            horizontal force turns forwards and peaks away from the normative stance's)
          + valley_weight x valley_terms (rad by which the deepest plantarflexion lies below the deepest
            around toe-off)
+    With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
+    before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
+    good-looking strides can cost less than a walk that misses a feature by much).
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     """
     from scbw_body.kinematics import PlanarKinematics, leg_angles
@@ -241,7 +246,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                       kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
         if feature_weight:
-            s["features"] = feature_terms(strides)
+            s["features"] = feature_terms(strides, falls_miss_features and s["fell"])
         if normative_weight:
             s["normative"] = normative_terms(params, a, sim.weight, target_speed)
         if strike_weight:

@@ -74,7 +74,7 @@ def test_a_slack_muscle_pulls_while_it_lengthens_fast_unless_deviation_D5(params
     assert paper.A_T[0, gc] * (slack[0, 0] - paper.Theta_eq[0]) == pytest.approx(0.01)       # l - l_eq: 1 cm short
     F, _ = paper.step(slack, fast, np.zeros((1, 9)))
     assert F[0, gc] == pytest.approx(K_p * (-0.01 + 0.1 * 1.0), rel=1e-9) and F[0, gc] > 0.0
-    F, tau = d5.step(slack, fast, np.zeros((1, 9)))
+    F, _ = d5.step(slack, fast, np.zeros((1, 9)))
     assert F[0, gc] == 0.0
     F_still, _ = paper.step(slack, np.zeros((1, 3)), np.zeros((1, 9)))
     assert F_still[0, gc] == 0.0                                                             # slack and still: none

@@ -119,13 +119,13 @@ def strike_terms(strides: list[dict]) -> dict:
 
 def valley_terms(strides: list[dict], fell: bool = False) -> dict:
     """How far the ankle's deepest plantarflexion lies from the push-off valley of Section 3.1
-    (docs/MODEL.md, Findings: the swing foot drops in late swing, deeper than it plantarflexes at
-    toe-off): push_off_excess_rad, the mean over the last three right strides (strides:
+    (docs/MODEL.md, Findings: with Eq. 7 as printed the swing foot drops in late swing, deeper than it
+    plantarflexes at toe-off; with D5 it slaps down after heel strike): push_off_excess_rad, the mean over the last three right strides (strides:
     gait_features.run_features of the run) of gait_features' push_off_excess_rad (rad the stride's
     deepest plantarflexion lies below the deepest around toe-off). 0 when each stride's valley is at
     toe-off; it shrinks smoothly as the toe-off valley deepens or the late-swing drop lifts, where the
     feature term's stride-fraction miss jumps. A run that falls, or has no complete stride, misses it by
-    NO_STRIDE_MISS, more than a walk's (the default's 0.357): the strides before a fall, a stumble, must not
+    NO_STRIDE_MISS, more than a walk's (stage 39's fit's 0.357, the default's 0.31): the strides before a fall, a stumble, must not
     earn the term."""
     if fell or not strides:
         return {"push_off_excess_rad": NO_STRIDE_MISS}
@@ -222,10 +222,10 @@ def evaluate(params: Params, duration: float, target_speed: float,
            horizontal force turns forwards and peaks away from the normative stance's)
          + valley_weight x valley_terms (rad by which the deepest plantarflexion lies below the deepest
            around toe-off)
+         + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
     good-looking strides can cost less than a walk that misses a feature by much).
-         + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     """
     from scbw_body.kinematics import PlanarKinematics, leg_angles
     from . import gait_features as gf

@@ -284,7 +284,8 @@ def test_faults_end_the_run_cleanly_with_a_valid_recording(tmp_path, how):
     ended = time.monotonic() - t_fault
     if how == "kill_spinal":
         assert code not in (0, 130) and "scbw_spinal" in err, err
-        assert ended < 2.0 + 3.0            # noticed within 2 s; then the processes wind down
+        print(f"the graph ended {ended:.2f} s after the spinal node was killed")
+        assert ended < 2.0 + 3.0, err[-6000:]   # noticed within 2 s; then the processes wind down
     else:
         assert code == 130
     messages, truncated, _ = read_messages(path)
@@ -341,6 +342,20 @@ def test_a_node_stopped_after_a_complete_run_is_reported_and_does_not_fail_it(ca
     assert "incomplete: /scbw/u_desc ends early" in capsys.readouterr().err
 
 
+def test_a_node_that_ended_itself_in_a_hung_teardown_after_a_complete_run_is_reported_and_does_not_fail_it(capsys):
+    from scbw_bringup.graph import verdict
+    from scbw_core.node_common import EXIT_FAILED, EXIT_OK, EXIT_TEARDOWN_HUNG
+
+    codes = {"scbw_recorder": 0, "scbw_supraspinal": EXIT_TEARDOWN_HUNG, "scbw_spinal": 0, "scbw_body": 3}
+    assert verdict(codes, [], incomplete=None) == EXIT_OK                  # the body fell: still a complete run
+    assert "scbw_supraspinal hung in its ROS teardown" in capsys.readouterr().err
+    assert verdict(codes, [], incomplete="/scbw/u_desc ends early") == EXIT_FAILED
+    err = capsys.readouterr().err
+    assert "hung in its ROS teardown" not in err and "the run failed" in err
+    assert verdict(codes, [], incomplete="x", failed="scbw_supraspinal") == EXIT_FAILED
+    assert "scbw_supraspinal ended first (ended itself: its ROS teardown outlived" in capsys.readouterr().err
+
+
 def test_a_recording_is_complete_only_with_every_nodes_last_window_and_the_bodys_last_word(tmp_path):
     from scbw_bringup.graph import run_incomplete
 
@@ -378,20 +393,34 @@ def test_the_runner_stops_waiting_for_a_body_that_does_not_exit_after_the_others
 
 
 HANGING_TEARDOWN = """
-import sys, time
+import ctypes, sys, time
 from scbw_core import node_common
 node_common.TEARDOWN_TRACE_S = 0.3
+node_common.TEARDOWN_LIMIT_S = 0.6
+HOW = sys.argv[1]
 
 class Slow(node_common.ScbwNode):
     def destroy_node(self):
-        time.sleep(1.0)                     # a teardown that hangs for a while
+        if HOW == "slow":
+            time.sleep(0.45)                # slow, but done within the limit
+        elif HOW == "hung_in_c":
+            ctypes.PyDLL(None).sleep(30)    # a C call that holds the GIL: no Python code runs meanwhile
         return super().destroy_node()
 
 sys.exit(node_common.run_node(lambda: Slow("scbw_teardown_probe", []), lambda node, ex: 0))
 """
 
 
-def test_a_node_whose_teardown_hangs_prints_where():
-    r = subprocess.run([sys.executable, "-c", HANGING_TEARDOWN], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0, r.stderr
-    assert "most recent call first" in r.stderr and "destroy_node" in r.stderr
+@pytest.mark.parametrize("how", ["slow", "hung_in_c"])
+def test_a_node_whose_teardown_hangs_prints_where_and_ends_itself_at_the_limit(how):
+    from scbw_core.node_common import EXIT_OK, EXIT_TEARDOWN_HUNG
+
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, "-c", HANGING_TEARDOWN, how], capture_output=True, text=True, timeout=60)
+    took = time.monotonic() - t0
+    assert "most recent call first" in r.stderr and "destroy_node" in r.stderr     # where it was stuck
+    if how == "slow":
+        assert r.returncode == EXIT_OK, r.stderr                                # the limit is not reached
+    else:
+        assert r.returncode == EXIT_TEARDOWN_HUNG, r.stderr
+        assert took < 20.0                                                      # not the 30 s of the hung call

@@ -186,4 +186,4 @@ def test_a_peer_that_finished_and_left_is_not_declared_gone(ros):
 def test_a_hung_teardown_prints_before_scbw_run_stops_the_node():
     from scbw_bringup import graph
 
-    assert NC.TEARDOWN_TRACE_S < graph.SHUTDOWN_GRACE_S
+    assert NC.TEARDOWN_TRACE_S < NC.TEARDOWN_LIMIT_S < graph.SHUTDOWN_GRACE_S

@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from scbw_core.node_common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
+from scbw_core.node_common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_TEARDOWN_HUNG, TEARDOWN_LIMIT_S
 
 NODES = [  # (name, module): started in this order, the body last
     ("scbw_recorder", "scbw_bringup.recorder_node"),
@@ -35,6 +35,11 @@ def graph_environment() -> dict:
     env = dict(os.environ)
     # keep a run on this machine unless the user chose otherwise (multi-machine: see README)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    # Fast DDS over loopback UDP, not shared memory: a process that dies (SIGKILL, a crash) can
+    # leave its shared-memory segments locked, which can stall the peers that write to it, and
+    # leaves files in /dev/shm (Fast DDS issues 1144 and 5469, rmw_fastrtps 531). The graph's
+    # windows are small; its speed is the same either way (README, The graph and its topics)
+    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
     env.setdefault("PYTHONUNBUFFERED", "1")
     return env
 
@@ -133,13 +138,19 @@ def run_incomplete(messages) -> str | None:
 def verdict(codes: dict, stuck: list[str], incomplete: str | None, failed: str | None = None) -> int:
     """The run's exit code from the nodes' exit codes and the recording (`incomplete`: None
     when run_incomplete found every node's work in it, else what is missing). A complete run
-    with a node that had to be stopped afterwards (hung in its ROS/DDS teardown: its stack is
-    in the log, node_common.TEARDOWN_TRACE_S) is said and counts; a recording that lacks a
-    node's last windows fails the run even when every node exited 0."""
+    with a node that hung in its ROS/DDS teardown (its stack is in the log,
+    node_common.TEARDOWN_TRACE_S) and ended itself (EXIT_TEARDOWN_HUNG) or had to be stopped
+    (`stuck`) is said and counts; a recording that lacks a node's last windows fails the run
+    even when every node exited 0."""
+    hung = [n for n, c in codes.items() if c == EXIT_TEARDOWN_HUNG]
+    if incomplete is None and hung:
+        print(f"scbw: warning: {', '.join(hung)} hung in its ROS teardown after its work and ended itself after "
+              f"{TEARDOWN_LIMIT_S:g} s (its stack is above); the run itself is complete", file=sys.stderr)
     if incomplete is None and stuck:
         print(f"scbw: warning: {', '.join(stuck)} did not exit by itself after the run ended "
               f"and had to be stopped; the run itself is complete", file=sys.stderr)
-        codes = {n: (EXIT_OK if n in stuck else c) for n, c in codes.items()}
+    if incomplete is None:
+        codes = {n: (EXIT_OK if n in stuck or n in hung else c) for n, c in codes.items()}
     nodes_ok = codes["scbw_body"] in (EXIT_OK, EXIT_FELL) and all(c == EXIT_OK for n, c in codes.items() if n != "scbw_body")
     if nodes_ok and incomplete is None:
         return EXIT_OK
@@ -199,6 +210,8 @@ def _stop(procs: dict) -> list[str]:
 def _how(code: int | None) -> str:
     if code is None:
         return "still running"
+    if code == EXIT_TEARDOWN_HUNG:
+        return f"ended itself: its ROS teardown outlived {TEARDOWN_LIMIT_S:g} s"
     if code < 0:
         return f"killed by signal {-code}"
     return f"exit code {code}"

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import faulthandler
+import signal
 import sys
 import time
 
@@ -68,9 +69,13 @@ FINAL_DRAIN_S = 0.25            # wall time a node still takes its inputs after 
 RECORDER_DRAIN_S = 1.0          # the recorder keeps recording this long after it, a margin for the other
                                 # nodes' last windows (each takes up to FINAL_DRAIN_S, from when it hears
                                 # the status, plus its compute time); `scbw run` checks that they are there
-TEARDOWN_TRACE_S = 3.0          # a node whose ROS teardown takes longer prints its threads' stacks
+TEARDOWN_TRACE_S = 0.8          # a node whose ROS teardown takes longer prints its threads' stacks
+TEARDOWN_LIMIT_S = 1.0          # and at this it ends itself (teardown_limit); a teardown here takes 5-50 ms
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+# the exit status (subprocess returncode) of a node that ended itself because its ROS teardown
+# outlived TEARDOWN_LIMIT_S, after its work was done (run_node)
+EXIT_TEARDOWN_HUNG = -signal.SIGALRM
 
 
 def node_arguments(prog: str, argv=None, extra=None) -> argparse.Namespace:
@@ -348,12 +353,26 @@ def run_node(make_node, work, on_signal: Interrupted | None = None) -> int:
             except Exception:
                 pass
     finally:
-        # a teardown that hangs (seen once in CI: a node stuck after its run for over 8 s) prints
-        # where, before `scbw run` stops it (graph.SHUTDOWN_GRACE_S)
+        # a teardown that hangs (seen in CI: a node stuck after its run until `scbw run` killed
+        # it, SIGINT did not help) prints where, then ends the process: its work is done
         faulthandler.dump_traceback_later(TEARDOWN_TRACE_S, repeat=False, file=sys.stderr)
+        teardown_limit(TEARDOWN_LIMIT_S)
         if node is not None:
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
+        teardown_limit(None)
         faulthandler.cancel_dump_traceback_later()
     return code
+
+
+def teardown_limit(seconds: float | None) -> None:
+    """End this process seconds from now (None: no longer): SIGALRM with its default action, so
+    that the kernel ends it even when the hung call is in C and holds the GIL, where neither a
+    Python thread nor SIGINT can act (faulthandler's stack dump, a C thread, still prints).
+    `scbw run` reads the exit status EXIT_TEARDOWN_HUNG (graph.verdict)."""
+    if seconds is None:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        return
+    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.setitimer(signal.ITIMER_REAL, seconds)

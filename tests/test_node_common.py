@@ -187,3 +187,20 @@ def test_a_hung_teardown_prints_before_scbw_run_stops_the_node():
     from scbw_bringup import graph
 
     assert NC.TEARDOWN_TRACE_S < NC.TEARDOWN_LIMIT_S < graph.SHUTDOWN_GRACE_S
+
+
+def test_the_teardown_limit_is_disarmed_and_the_previous_alarm_handler_restored_after_its_block():
+    import signal
+
+    def mine(*_):
+        pass
+
+    old = signal.signal(signal.SIGALRM, mine)
+    try:
+        with NC.teardown_limit(30.0):
+            assert signal.getsignal(signal.SIGALRM) == signal.SIG_DFL     # the kernel's action: end the process
+            assert 29.0 < signal.getitimer(signal.ITIMER_REAL)[0] <= 30.0
+        assert signal.getitimer(signal.ITIMER_REAL)[0] == 0.0
+        assert signal.getsignal(signal.SIGALRM) is mine
+    finally:
+        signal.signal(signal.SIGALRM, old)

@@ -6,6 +6,7 @@ the model objects.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import faulthandler
 import signal
 import sys
@@ -356,23 +357,32 @@ def run_node(make_node, work, on_signal: Interrupted | None = None) -> int:
         # a teardown that hangs (seen in CI: a node stuck after its run until `scbw run` killed
         # it, SIGINT did not help) prints where, then ends the process: its work is done
         faulthandler.dump_traceback_later(TEARDOWN_TRACE_S, repeat=False, file=sys.stderr)
-        teardown_limit(TEARDOWN_LIMIT_S)
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-        teardown_limit(None)
+        with teardown_limit(TEARDOWN_LIMIT_S):
+            if node is not None:
+                node.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
         faulthandler.cancel_dump_traceback_later()
     return code
 
 
-def teardown_limit(seconds: float | None) -> None:
-    """End this process seconds from now (None: no longer): SIGALRM with its default action, so
-    that the kernel ends it even when the hung call is in C and holds the GIL, where neither a
-    Python thread nor SIGINT can act (faulthandler's stack dump, a C thread, still prints).
-    `scbw run` reads the exit status EXIT_TEARDOWN_HUNG (graph.verdict)."""
-    if seconds is None:
-        signal.setitimer(signal.ITIMER_REAL, 0.0)
+@contextlib.contextmanager
+def teardown_limit(seconds: float):
+    """Within this block, end this process once `seconds` have passed: SIGALRM with its default
+    action, so that the kernel ends it even when the hung call is in C and holds the GIL, where
+    neither a Python thread nor SIGINT can act (faulthandler's stack dump, a C thread, still
+    prints). `scbw run` reads the exit status EXIT_TEARDOWN_HUNG (graph.verdict). Only in the
+    main thread (signals are set there): elsewhere, no limit. The previous SIGALRM handler is
+    restored after the block."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
         return
-    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    previous = signal.signal(signal.SIGALRM, signal.SIG_DFL)
     signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)

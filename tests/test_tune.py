@@ -168,8 +168,7 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     misses = sf["features"]
     assert set(misses) == {"vgrf_two_peaks", "braking_then_propulsion", "push_off_valley", "early_stance_knee",
                            "swing_knee"}
-    # the default's deepest plantarflexion comes as the foot slaps down after heel strike, 0.66 of a stride
-    # from toe-off; it has the swing knee (docs/MODEL.md, Findings)
+    # the default's deepest plantarflexion comes in swing; it has the swing knee (docs/MODEL.md, Findings)
     assert misses["push_off_valley"] > 0.1 and misses["swing_knee"] == 0.0
     assert c_feat - base == pytest.approx(100.0 * sum(misses.values()))
     c_norm, sn = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, normative_weight=50.0)
@@ -178,7 +177,7 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     c_strike, ss = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert set(ss["strike"]) == {"heel_retraction_mps"} and ss["strike"]["heel_retraction_mps"] >= 0.0
     assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
-    default_heel = ss["strike"]["heel_retraction_mps"]      # 0: the default's heel lands moving forwards
+    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.6 m/s over the first 6 s, 0.2 m/s once settled
     still = load_scenario("normal_walking_paper_epochs")   # stage 25's heel lands about still (docs/MODEL.md, Findings)
     _, ss = evaluate(still, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert ss["strike"]["heel_retraction_mps"] < 0.2
@@ -188,11 +187,11 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     assert ss["strike"]["heel_retraction_mps"] > 1.0 and default_heel < 0.5 * ss["strike"]["heel_retraction_mps"]
     assert c_strike - stiff_base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
     c_prop, sp = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, propulsion_timing_weight=30.0)
-    # the default turns forwards at 0.31-0.32 of stance (normative 0.53) and peaks at 0.49-0.50 (0.87): docs/MODEL.md
+    # the default turns forwards at 0.20 of stance (normative 0.53) and peaks at 0.42-0.44 (0.87): docs/MODEL.md
     assert sp["propulsion_timing"]["propulsion_onset"] > 0.2 and sp["propulsion_timing"]["propulsion_peak"] > 0.3
     assert c_prop - base == pytest.approx(30.0 * sum(sp["propulsion_timing"].values()))
     c_valley, sv = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, valley_weight=40.0)
-    # the default's foot slaps down after heel strike, about 18 deg below its toe-off angle: docs/MODEL.md
+    # the default's foot drops to -25 deg in late swing, about 20 deg below its toe-off angle: docs/MODEL.md
     assert set(sv["valley"]) == {"push_off_excess_rad"} and sv["valley"]["push_off_excess_rad"] > np.radians(10.0)
     assert c_valley - base == pytest.approx(40.0 * sv["valley"]["push_off_excess_rad"])
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s

@@ -23,7 +23,7 @@ HORIZONTAL_MIN = 0.02          # BW: mean |F_x| of braking and of propulsion
 PUSH_OFF_TIMING = 0.15         # of the stride: the deepest plantarflexion is this close to toe-off
 PUSH_OFF_DEPTH = np.radians(10.0)      # rad: below the stance mean of the ankle angle
 EARLY_STANCE_FRACTION = 0.4    # of stance: where the loading-response knee flexion is looked for
-EARLY_KNEE_MIN = np.radians(3.0)       # rad: the early-stance knee flexion lies between these two
+EARLY_KNEE_MIN = np.radians(3.0)       # rad: the early-stance knee bending (early_knee_bending) lies between these two
 EARLY_KNEE_MAX = np.radians(30.0)
 SWING_KNEE_MIN = np.radians(40.0)      # rad: swing knee flexion exceeds this
 EXTRA_PEAK_MISS = 0.1          # BW-equivalent miss per vertical peak more or fewer than two (tuner only)
@@ -82,7 +82,8 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     push_off_depth_rad, push_off_excess_rad (how much deeper, rad, the stride's deepest plantarflexion is
     than the deepest within PUSH_OFF_TIMING of a stride around toe-off: 0 when the valley lies there; unlike
     push_off_from_toe_off it changes smoothly as a late-swing drop of the foot and the toe-off valley trade
-    places), early_knee_flexion_rad, swing_knee_flexion_rad."""
+    places), early_knee_flexion_rad (early_knee_bending over the first EARLY_STANCE_FRACTION of stance),
+    swing_knee_flexion_rad (the deepest flexion from toe-off to the next strike)."""
     a0, off, a1 = stride
     fy = Fy[a0:off]
     width = max(1, int(round(VGRF_SMOOTH_S / dt)))
@@ -109,9 +110,20 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
         "push_off_from_toe_off": abs((a0 + k_min) - off) / (a1 - a0),
         "push_off_depth_rad": float(ank[:off - a0].mean() - ank[k_min]),
         "push_off_excess_rad": float(near_toe_off.min() - ank[k_min]),
-        "early_knee_flexion_rad": float(-stance_knee[:early(EARLY_STANCE_FRACTION)].min()),
+        "early_knee_flexion_rad": early_knee_bending(stance_knee[:early(EARLY_STANCE_FRACTION)]),
         "swing_knee_flexion_rad": float(-knee[off:a1].min()),
     }
+
+
+def early_knee_bending(knee: np.ndarray) -> float:
+    """The knee's bending after contact (rad, >= 0): how far it flexes below the most extended
+    angle it has reached since heel strike (knee: its angles from heel strike on, flexion
+    negative). The paper's "small knee bending motion at transition from swing to stance" is a
+    flexion the knee makes after it lands; a knee still extending from swing as the heel strikes,
+    then straight, has none, however flexed it is at the strike (the deepest flexion of early
+    stance would count that as the feature: docs/MODEL.md, Findings). Human walking at free
+    speed lands at 5-11 deg and bends to 19-26 deg by 12 % of the cycle (data/normative)."""
+    return float(np.max(np.maximum.accumulate(knee) - knee))
 
 
 def feature_checks(f: dict) -> dict:

@@ -75,11 +75,17 @@ def test_ankle_push_off_valley(walk):
 
 
 @NOT_YET
-def test_knee_flexes_a_little_in_early_stance_and_much_in_swing(walk):
+def test_knee_bends_a_little_in_early_stance(walk):
     for f in walk["features"]:
         e = f["early_knee_flexion_rad"]
         assert gf.EARLY_KNEE_MIN < e < gf.EARLY_KNEE_MAX, np.degrees(e)
+        assert gf.feature_checks(f)["early_stance_knee"]
+
+
+def test_knee_flexes_much_in_swing(walk):
+    for f in walk["features"]:
         assert f["swing_knee_flexion_rad"] > gf.SWING_KNEE_MIN, np.degrees(f["swing_knee_flexion_rad"])
+        assert gf.feature_checks(f)["swing_knee"]
 
 
 def test_thirty_seconds_of_normal_walking_meet_the_acceptance_numbers(normal_walking):

@@ -306,6 +306,15 @@ POLITE = ("import signal, time; signal.signal(signal.SIGINT, signal.default_int_
           "time.sleep(60)")
 
 
+def test_the_graph_talks_over_loopback_udp_unless_told_otherwise(monkeypatch):
+    from scbw_bringup.graph import graph_environment
+
+    monkeypatch.delenv("FASTDDS_BUILTIN_TRANSPORTS", raising=False)
+    assert graph_environment()["FASTDDS_BUILTIN_TRANSPORTS"] == "UDPv4"
+    monkeypatch.setenv("FASTDDS_BUILTIN_TRANSPORTS", "DEFAULT")
+    assert graph_environment()["FASTDDS_BUILTIN_TRANSPORTS"] == "DEFAULT"
+
+
 def test_stopping_the_graph_interrupts_then_kills_a_node_that_does_not_exit_and_reaps_every_one(monkeypatch):
     from scbw_bringup import graph
 
@@ -351,7 +360,7 @@ def test_a_node_that_ended_itself_in_a_hung_teardown_after_a_complete_run_is_rep
     assert "scbw_supraspinal hung in its ROS teardown" in capsys.readouterr().err
     assert verdict(codes, [], incomplete="/scbw/u_desc ends early") == EXIT_FAILED
     err = capsys.readouterr().err
-    assert "hung in its ROS teardown" not in err and "the run failed" in err
+    assert "hung in its ROS teardown" not in err and "incomplete: /scbw/u_desc ends early" in err
     assert verdict(codes, [], incomplete="x", failed="scbw_supraspinal") == EXIT_FAILED
     assert "scbw_supraspinal ended first (ended itself: its ROS teardown outlived" in capsys.readouterr().err
 
@@ -396,7 +405,7 @@ HANGING_TEARDOWN = """
 import ctypes, sys, time
 from scbw_core import node_common
 node_common.TEARDOWN_TRACE_S = 0.3
-node_common.TEARDOWN_LIMIT_S = 0.6
+node_common.TEARDOWN_LIMIT_S = 1.0
 HOW = sys.argv[1]
 
 class Slow(node_common.ScbwNode):

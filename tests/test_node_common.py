@@ -204,3 +204,19 @@ def test_the_teardown_limit_is_disarmed_and_the_previous_alarm_handler_restored_
         assert signal.getsignal(signal.SIGALRM) is mine
     finally:
         signal.signal(signal.SIGALRM, old)
+
+
+def test_the_teardown_limit_does_nothing_outside_the_main_thread():
+    import signal
+    import threading
+
+    seen = {}
+
+    def teardown():
+        with NC.teardown_limit(30.0):
+            seen["timer"] = signal.getitimer(signal.ITIMER_REAL)[0]
+
+    t = threading.Thread(target=teardown)
+    t.start()
+    t.join()
+    assert seen == {"timer": 0.0}

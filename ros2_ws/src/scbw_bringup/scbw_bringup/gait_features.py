@@ -123,7 +123,8 @@ def early_knee_bending(knee: np.ndarray) -> float:
     then straight, has none, however flexed it is at the strike (the deepest flexion of early
     stance would count that as the feature: docs/MODEL.md, Findings). Human walking at free
     speed lands at 5-11 deg and bends to 19-26 deg by 12 % of the cycle (data/normative)."""
-    return float(np.max(np.maximum.accumulate(knee) - knee))
+    knee = np.asarray(knee, dtype=float)
+    return float(np.max(np.maximum.accumulate(knee) - knee, initial=0.0)) if knee.size else 0.0
 
 
 def feature_checks(f: dict) -> dict:

@@ -141,7 +141,9 @@ def verdict(codes: dict, stuck: list[str], incomplete: str | None, failed: str |
     with a node that hung in its ROS/DDS teardown (its stack is in the log,
     node_common.TEARDOWN_TRACE_S) and ended itself (EXIT_TEARDOWN_HUNG) or had to be stopped
     (`stuck`) is said and counts; a recording that lacks a node's last windows fails the run
-    even when every node exited 0."""
+    even when every node exited 0. (A hung node's own exit code is lost; that its work was done
+    is read from the recording: a node that failed before the end leaves the body's last status
+    FAILED or a stream short, and the run incomplete.)"""
     hung = [n for n, c in codes.items() if c == EXIT_TEARDOWN_HUNG]
     if incomplete is None and hung:
         print(f"scbw: warning: {', '.join(hung)} hung in its ROS teardown after its work and ended itself after "
@@ -155,7 +157,7 @@ def verdict(codes: dict, stuck: list[str], incomplete: str | None, failed: str |
     if nodes_ok and incomplete is None:
         return EXIT_OK
     first = f"; {failed} ended first ({_how(codes[failed])})" if failed else ""
-    lacking = f"; incomplete: {incomplete}" if nodes_ok else ""
+    lacking = f"; incomplete: {incomplete}" if incomplete is not None else ""
     print(f"scbw: the run failed{first}{lacking} (exit codes: {codes})", file=sys.stderr)
     return EXIT_FAILED
 

@@ -125,7 +125,7 @@ def valley_terms(strides: list[dict], fell: bool = False) -> dict:
     deepest plantarflexion lies below the deepest around toe-off). 0 when each stride's valley is at
     toe-off; it shrinks smoothly as the toe-off valley deepens or the late-swing drop lifts, where the
     feature term's stride-fraction miss jumps. A run that falls, or has no complete stride, misses it by
-    NO_STRIDE_MISS, more than a walk's (stage 39's fit's 0.357, the default's 0.31): the strides before a fall, a stumble, must not
+    NO_STRIDE_MISS, more than a walk's (the default's, stage 39's fit's, 0.357; normal_walking_d5's 0.31): the strides before a fall, a stumble, must not
     earn the term."""
     if fell or not strides:
         return {"push_off_excess_rad": NO_STRIDE_MISS}

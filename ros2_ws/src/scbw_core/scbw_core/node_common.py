@@ -385,4 +385,5 @@ def teardown_limit(seconds: float):
         yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0.0)
-        signal.signal(signal.SIGALRM, previous)
+        if previous is not None:            # None: a handler set from C, which Python cannot restore
+            signal.signal(signal.SIGALRM, previous)

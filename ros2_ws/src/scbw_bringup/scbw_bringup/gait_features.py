@@ -124,7 +124,7 @@ def early_knee_bending(knee: np.ndarray) -> float:
     stance would count that as the feature: docs/MODEL.md, Findings). Human walking at free
     speed lands at 5-11 deg and bends to 19-26 deg by 12 % of the cycle (data/normative)."""
     knee = np.asarray(knee, dtype=float)
-    return float(np.max(np.maximum.accumulate(knee) - knee, initial=0.0)) if knee.size else 0.0
+    return float(np.max(np.maximum.accumulate(knee) - knee, initial=0.0))      # initial: 0 for no sample
 
 
 def feature_checks(f: dict) -> dict:

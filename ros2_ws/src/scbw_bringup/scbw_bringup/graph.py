@@ -145,13 +145,13 @@ def verdict(codes: dict, stuck: list[str], incomplete: str | None, failed: str |
     is read from the recording: a node that failed before the end leaves the body's last status
     FAILED or a stream short, and the run incomplete.)"""
     hung = [n for n, c in codes.items() if c == EXIT_TEARDOWN_HUNG]
-    if incomplete is None and hung:
-        print(f"scbw: warning: {', '.join(hung)} hung in its ROS teardown after its work and ended itself after "
-              f"{TEARDOWN_LIMIT_S:g} s (its stack is above); the run itself is complete", file=sys.stderr)
-    if incomplete is None and stuck:
-        print(f"scbw: warning: {', '.join(stuck)} did not exit by itself after the run ended "
-              f"and had to be stopped; the run itself is complete", file=sys.stderr)
     if incomplete is None:
+        if hung:
+            print(f"scbw: warning: {', '.join(hung)} hung in its ROS teardown after its work and ended itself after "
+                  f"{TEARDOWN_LIMIT_S:g} s (its stack is above); the run itself is complete", file=sys.stderr)
+        if stuck:
+            print(f"scbw: warning: {', '.join(stuck)} did not exit by itself after the run ended "
+                  f"and had to be stopped; the run itself is complete", file=sys.stderr)
         codes = {n: (EXIT_OK if n in stuck or n in hung else c) for n, c in codes.items()}
     nodes_ok = codes["scbw_body"] in (EXIT_OK, EXIT_FELL) and all(c == EXIT_OK for n, c in codes.items() if n != "scbw_body")
     if nodes_ok and incomplete is None:

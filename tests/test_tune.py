@@ -331,3 +331,35 @@ def test_a_candidate_whose_cost_is_not_a_number_ranks_as_diverged(normal_walking
     assert cost == tune.DIVERGED_COST and "nan" in s["error"]
     monkeypatch.setattr(tune, "evaluate_robust", lambda *a, **k: (12.5, {"fell": False}))
     assert tune._worker((normal_walking, {}, 0.1, 1.2, False, 0.0, {}))[0] == 12.5
+
+
+def test_the_count_term_is_the_fraction_of_strides_without_each_feature():
+    """count_terms: per feature, the fraction of the strides that fail gait_features.feature_checks;
+    1 each without a stride or for a run that fell; evaluate prices it by count_weight."""
+    from scbw_bringup import gait_features as gf
+    from scbw_bringup.tune import count_terms
+
+    n = 100
+    good = {"vgrf_peaks": [20, 80], "stance_samples": n, "braking_bw": -0.1, "propulsion_bw": 0.1,
+            "push_off_from_toe_off": 0.05, "push_off_depth_rad": np.radians(15.0),
+            "early_knee_flexion_rad": np.radians(8.0), "swing_knee_flexion_rad": np.radians(60.0)}
+    one_hump = dict(good, vgrf_peaks=[40])
+    straight_knee = dict(good, early_knee_flexion_rad=np.radians(1.0))
+    assert all(gf.feature_checks(good).values())
+    terms = count_terms([good, one_hump, straight_knee])
+    assert terms == {"vgrf_two_peaks": pytest.approx(1 / 3), "braking_then_propulsion": 0.0, "push_off_valley": 0.0,
+                     "early_stance_knee": pytest.approx(1 / 3), "swing_knee": 0.0}
+    assert count_terms([]) == {k: 1.0 for k in gf.FEATURES}
+    assert count_terms([good], fell=True) == {k: 1.0 for k in gf.FEATURES}
+
+
+def test_the_count_weight_prices_the_missing_features(normal_walking):
+    """evaluate adds count_weight x the sum of count_terms: the default lacks the push-off valley and
+    the early-stance knee bending in each of its last three strides over 6 s (docs/MODEL.md, Findings)."""
+    from scbw_bringup.tune import evaluate
+
+    base, _ = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, count_weight=50.0)
+    assert s["counts"]["push_off_valley"] == 1.0 and s["counts"]["early_stance_knee"] == 1.0
+    assert s["counts"]["swing_knee"] == 0.0
+    assert cost - base == pytest.approx(50.0 * sum(s["counts"].values()))

@@ -105,6 +105,22 @@ def feature_terms(strides: list[dict], fell: bool = False) -> dict:
     return {k: float(np.mean([m[k] for m in misses])) if misses else NO_STRIDE_MISS for k in gf.FEATURES}
 
 
+def count_terms(strides: list[dict], fell: bool = False) -> dict:
+    """Which of the paper's Section 3.1 gait features a run lacks, as acceptance 2 counts them
+    (gait_features.feature_checks): per feature, the fraction of its last three right strides
+    (strides: gait_features.run_features of the run) that fail the check, 0 to 1. The feature term
+    (feature_terms) adds up misses in BW, rad and stride fractions, so a search can trade a feature
+    it has for a smaller miss of another (docs/MODEL.md, Tuning: stage 44 gave up the two
+    ground-reaction features for the knee's); this term counts each feature alike. A run that falls
+    when fell is passed, or has no complete stride, lacks each (1)."""
+    from . import gait_features as gf
+
+    if fell or not strides:
+        return {k: 1.0 for k in gf.FEATURES}
+    checks = [gf.feature_checks(f) for f in strides]
+    return {k: float(np.mean([not c[k] for c in checks])) for k in gf.FEATURES}
+
+
 def strike_terms(strides: list[dict]) -> dict:
     """How fast the right heel slides backwards as it strikes (docs/MODEL.md, Findings: the heel lands
     while the leg retracts faster than the body moves, and the ground then pushes it forwards, the
@@ -201,7 +217,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0,
              normative_weight: float = 0.0, strike_weight: float = 0.0,
              propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
-             falls_miss_features: bool = False) -> tuple[float, dict]:
+             count_weight: float = 0.0, falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -222,6 +238,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
            horizontal force turns forwards and peaks away from the normative stance's)
          + valley_weight x valley_terms (rad by which the deepest plantarflexion lies below the deepest
            around toe-off)
+         + count_weight x the sum of count_terms (per feature, the fraction of the last three right strides
+           without it; a run that falls lacks each)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -242,7 +260,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
-        if feature_weight or strike_weight or propulsion_timing_weight or valley_weight:   # the last three right strides, measured once
+        if feature_weight or strike_weight or propulsion_timing_weight or valley_weight or count_weight:   # the last three right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                       kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
         if feature_weight:
@@ -255,6 +273,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["propulsion_timing"] = propulsion_timing_terms(params, strides, target_speed)
         if valley_weight:
             s["valley"] = valley_terms(strides, s["fell"])
+        if count_weight:
+            s["counts"] = count_terms(strides, s["fell"])
     finally:
         sim.close()
     if s["diverged"]:
@@ -280,6 +300,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         cost += propulsion_timing_weight * sum(s["propulsion_timing"].values())
     if valley_weight:
         cost += valley_weight * sum(s["valley"].values())
+    if count_weight:
+        cost += count_weight * sum(s["counts"].values())
     if loop_weight:
         s["loops"] = loop_terms(params, duration)
         cost += loop_weight * sum(s["loops"].values())

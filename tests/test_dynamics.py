@@ -118,3 +118,33 @@ def test_eq18_weights_from_appendix_A_differ_from_appendix_C(params):
     p18 = com_weights_eq18(from_params(params))
     assert p18 == pytest.approx([1.17, 0.39, 0.35], abs=0.01)
     assert list(params.cerebrocerebellum.p) == [0.97, 0.53, 0.14]
+
+
+def test_the_fall_criterion_finds_the_first_low_trunk_or_wild_sample(params):
+    """fall_index: the first sample whose trunk COM (hip height + r cos(trunk pitch)) is below
+    simulation.fall_height (choice C18), or whose generalised velocities exceed DIVERGED_RATE or are
+    not finite (diverged); a divergence wins at the same sample; None for a body still up."""
+    from scbw_body.body_model import DIVERGED_RATE, fall_index, fall_limits
+
+    r, h = fall_limits(params)
+    n = 50
+    q = np.zeros((n, 9))
+    q[:, 1] = h - r + 0.05 + np.linspace(0.0, -0.1, n)        # upright trunk: COM at q_1 + r, sinking
+    qd = np.zeros((n, 9))
+    below = np.flatnonzero(q[:, 1] + r < h)[0]
+    assert 0 < below < n and fall_index(q, qd, params) == (below, False)
+    q_lean = q.copy()
+    q_lean[:, 1] = h - r + 0.05
+    q_lean[7:, 2] = math.acos(-0.06 / r + 1.0) + 0.01       # a lean from sample 7 puts the COM 6 cm lower
+    assert fall_index(q_lean, qd, params) == (7, False)
+    up = q_lean.copy()
+    up[:, 2] = 0.0
+    assert fall_index(up, qd, params) == (None, False)
+    wild = qd.copy()
+    wild[below, 4] = 1.01 * DIVERGED_RATE
+    assert fall_index(q, wild, params) == (below, True)     # both at one sample: diverged
+    wild[3, 8] = np.nan
+    assert fall_index(q, wild, params) == (3, True)
+    q_nan = up.copy()
+    q_nan[5, 1] = np.nan
+    assert fall_index(q_nan, qd, params) == (5, False)

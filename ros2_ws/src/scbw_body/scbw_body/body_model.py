@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -27,7 +28,9 @@ from .planar_body import PlanarBody
 class BodySamples:
     """Body samples at steps step0 .. step0 + n - 1 (state at the start of each step and the
     forces that act during it). Legs [right, left]; joints [ankle, knee, hip]; contact points
-    [R heel, R toe, L heel, L toe]."""
+    [R heel, R toe, L heel, L toe]. The derived signals (theta, theta_dot, R_t) are computed
+    once, when first read: the spinal cord, the supraspinal system and the recording all read
+    them."""
 
     step0: int
     q: np.ndarray          # (n, 9) generalised coordinates (m, rad)
@@ -41,12 +44,12 @@ class BodySamples:
     def n(self) -> int:
         return self.q.shape[0]
 
-    @property
+    @cached_property
     def theta(self) -> np.ndarray:
         """(n, 2, 3) joint angles [ankle, knee, hip] of [right, left], rad."""
         return leg_angles(self.q)
 
-    @property
+    @cached_property
     def theta_dot(self) -> np.ndarray:
         return leg_angles(self.qd)
 
@@ -58,7 +61,7 @@ class BodySamples:
     def theta_tr_dot(self) -> np.ndarray:
         return self.qd[:, PITCH]
 
-    @property
+    @cached_property
     def R_t(self) -> np.ndarray:
         """(n, 2) contact signal of Eq. 12 for [right, left]."""
         fy = self.grf_y
@@ -160,6 +163,20 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
 DIVERGED_RATE = 100.0
 
 
+@njit
+def first_fall(q, qd, r, fall_height, rate):
+    """(first sample k of q, qd (n, 9) with the trunk COM, q[k, 1] + r cos(q[k, 2]), below
+    fall_height or not a number, or any |qd[k]| beyond rate or not a number; whether it is the
+    latter) or (-1, False). A divergence counts first where both happen at one sample."""
+    for k in range(q.shape[0]):
+        for j in range(qd.shape[1]):
+            if not abs(qd[k, j]) <= rate:
+                return k, True
+        if not q[k, 1] + r * math.cos(q[k, 2]) >= fall_height:
+            return k, False
+    return -1, False
+
+
 def fall_index(q: np.ndarray, qd: np.ndarray, params, limits: tuple[float, float] | None = None
                ) -> tuple[int | None, bool]:
     """(first sample where the body has fallen, diverged?) or (None, False), for samples q, qd (n, 9).
@@ -168,14 +185,9 @@ def fall_index(q: np.ndarray, qd: np.ndarray, params, limits: tuple[float, float
     generalised velocity beyond DIVERGED_RATE, or a non-finite state. `limits` (the trunk's
     COM distance from the hip, the fall height) spares looking them up at every window."""
     r, fall_height = limits or fall_limits(params)
-    z_trunk = q[:, 1] + r * np.cos(q[:, 2])
-    low = np.flatnonzero(~(z_trunk >= fall_height))                          # also catches NaN
-    wild = np.flatnonzero(~(np.abs(qd).max(axis=1) <= DIVERGED_RATE))
-    if wild.size and (not low.size or wild[0] <= low[0]):
-        return int(wild[0]), True
-    if low.size:
-        return int(low[0]), False
-    return None, False
+    k, diverged = first_fall(np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qd, dtype=float),
+                             float(r), float(fall_height), DIVERGED_RATE)
+    return (None, False) if k < 0 else (int(k), bool(diverged))
 
 
 def end_message(fall_time: float | None, diverged: bool, t_end: float) -> str:

@@ -33,6 +33,7 @@ class DelayLine:
         self.delay_steps = d
         self.width = w = initial.size
         self._dmax = int(d.max())
+        self._dmin = int(d.min())
         # ring of rows; row r holds step self._base + r. It starts with the history.
         self._buf = np.empty((max(capacity, 2 * self._dmax + 64), w))
         self._flat = self._buf.reshape(-1)
@@ -65,8 +66,8 @@ class DelayLine:
         row = first_step - self._base
         if row - self._dmax < 0:
             raise ValueError(f"delay line: step {first_step - self._dmax} is no longer held")
-        if first_step + n - 1 - int(self.delay_steps.min()) >= self.next_step:
-            raise ValueError(f"delay line: step {first_step + n - 1 - int(self.delay_steps.min())} "
+        if first_step + n - 1 - self._dmin >= self.next_step:
+            raise ValueError(f"delay line: step {first_step + n - 1 - self._dmin} "
                              f"not yet pushed (have < {self.next_step})")
         idx = self._index_cache.get(n)
         if idx is None:

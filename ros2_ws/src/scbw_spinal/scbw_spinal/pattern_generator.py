@@ -103,7 +103,8 @@ class PatternGenerator:
 
     def spinal_activation(self, u_PG: np.ndarray) -> np.ndarray:
         """u_SP = W_PG u_PG (Eq. 14): (n, 2, 9) from (n, 2, 5)."""
-        return u_PG @ self.W_PG
+        n, legs, pulses = u_PG.shape
+        return (u_PG.reshape(n * legs, pulses) @ self.W_PG).reshape(n, legs, -1)     # one 2-D product: faster
 
     def on_intervals(self) -> list[list[tuple[float, float]]]:
         """Analytic on-intervals of pulses 1-4 in cycles, within [0, 1) (for tests and figures)."""

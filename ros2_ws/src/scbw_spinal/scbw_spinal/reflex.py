@@ -22,4 +22,5 @@ class SegmentalReflex:
         """(n, 2, 9) reflex command from delayed joint angles (n, 2, 3); theta_th may be (n, 2, 3)."""
         th = self.theta_th if theta_th is None else theta_th
         exceeded = (self.sign * (theta_pr_hat - th)) > 0.0
-        return -(exceeded.astype(float) @ self.W_reflex)
+        n, legs, joints = exceeded.shape
+        return -(exceeded.reshape(n * legs, joints) @ self.W_reflex).reshape(n, legs, -1)   # one 2-D product

@@ -195,3 +195,22 @@ def test_feature_checks_and_misses_on_a_made_up_stride():
     assert Fx[100] != 0.0 and knee[100] != 0.0
     assert brief["braking_bw"] == pytest.approx(Fx[100]) and brief["early_knee_flexion_rad"] == 0.0   # one sample
     assert all(np.isfinite(v) for v in gf.feature_misses(brief).values())
+
+
+def test_early_knee_bending_counts_only_flexion_after_contact():
+    """gait_features.early_knee_bending on made-up knees (rad, flexion negative): a knee that lands
+    flexed and extends has not bent, however flexed it landed; one that extends, then flexes, has
+    bent from its most extended angle; one pressed past straight into its lock that eases back
+    towards straight has not bent (the fits' stance knee, docs/MODEL.md, Findings), and one that
+    flexes from the lock has bent from straight."""
+    deg = np.radians
+    ramp = lambda *pts: np.concatenate([np.linspace(a, b, 50) for a, b in zip(pts[:-1], pts[1:])])
+    assert gf.early_knee_bending(deg(ramp(-16.0, -1.0))) == 0.0                      # still extending from swing
+    assert gf.early_knee_bending(deg(ramp(-5.0, -2.0, -15.0))) == pytest.approx(deg(13.0))
+    assert gf.early_knee_bending(deg(ramp(2.0, 6.0, 1.0))) == 0.0                    # in the lock, easing back
+    assert gf.early_knee_bending(deg(ramp(2.0, 6.0, -10.0))) == pytest.approx(deg(10.0))   # from the lock into flexion
+    assert gf.early_knee_bending(np.zeros(0)) == 0.0
+    assert gf.feature_checks(
+        {"vgrf_peaks": [], "stance_samples": 1, "braking_bw": 0.0, "propulsion_bw": 0.0, "push_off_from_toe_off": 1.0,
+         "push_off_depth_rad": 0.0, "early_knee_flexion_rad": deg(10.0), "swing_knee_flexion_rad": 0.0}
+    )["early_stance_knee"]

@@ -25,6 +25,7 @@ PUSH_OFF_DEPTH = np.radians(10.0)      # rad: below the stance mean of the ankle
 EARLY_STANCE_FRACTION = 0.4    # of stance: where the loading-response knee flexion is looked for
 EARLY_KNEE_MIN = np.radians(3.0)       # rad: the early-stance knee bending (early_knee_bending) lies between these two
 EARLY_KNEE_MAX = np.radians(30.0)
+KNEE_STRAIGHT = 0.0            # rad: the straight knee (Eq. 18's angles), where Eq. 1's lock engages (theta_max, App. C)
 SWING_KNEE_MIN = np.radians(40.0)      # rad: swing knee flexion exceeds this
 EXTRA_PEAK_MISS = 0.1          # BW-equivalent miss per vertical peak more or fewer than two (tuner only)
 FEATURES = ("vgrf_two_peaks", "braking_then_propulsion", "push_off_valley", "early_stance_knee", "swing_knee")
@@ -117,14 +118,18 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
 
 def early_knee_bending(knee: np.ndarray) -> float:
     """The knee's bending after contact (rad, >= 0): how far it flexes below the most extended
-    angle it has reached since heel strike (knee: its angles from heel strike on, flexion
-    negative). The paper's "small knee bending motion at transition from swing to stance" is a
-    flexion the knee makes after it lands; a knee still extending from swing as the heel strikes,
-    then straight, has none, however flexed it is at the strike (the deepest flexion of early
-    stance would count that as the feature: docs/MODEL.md, Findings). Human walking at free
-    speed lands at 5-11 deg and bends to 19-26 deg by 12 % of the cycle (data/normative)."""
+    angle it has reached since heel strike, that angle taken at most straight (KNEE_STRAIGHT)
+    (knee: its angles from heel strike on, flexion negative). The paper's "small knee bending
+    motion at transition from swing to stance" is a flexion the knee makes after it lands.
+    A knee still extending from swing as the heel strikes, then straight, has none, however
+    flexed it is at the strike (the deepest flexion of early stance would count that as the
+    feature); nor has a knee pressed past straight into its lock (Eq. 1's spring, choice C6)
+    that eases back towards straight, which is how every fit's stance knee moves (docs/MODEL.md,
+    Findings: the knee in its lock). Human walking at free speed lands at 5-11 deg and bends to
+    19-26 deg by 12 % of the cycle (data/normative)."""
     knee = np.asarray(knee, dtype=float)
-    return float(np.max(np.maximum.accumulate(knee) - knee, initial=0.0))      # initial: 0 for no sample
+    most_extended = np.minimum(np.maximum.accumulate(knee), KNEE_STRAIGHT)
+    return float(np.max(most_extended - knee, initial=0.0))      # initial: 0 for no sample
 
 
 def feature_checks(f: dict) -> dict:

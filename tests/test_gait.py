@@ -214,3 +214,15 @@ def test_early_knee_bending_counts_only_flexion_after_contact():
         {"vgrf_peaks": [], "stance_samples": 1, "braking_bw": 0.0, "propulsion_bw": 0.0, "push_off_from_toe_off": 1.0,
          "push_off_depth_rad": 0.0, "early_knee_flexion_rad": deg(10.0), "swing_knee_flexion_rad": 0.0}
     )["early_stance_knee"]
+
+
+def test_knee_lowest_after_peak_says_how_far_a_locked_knee_is_from_flexing():
+    """gait_features.knee_lowest_after_peak: the most flexed angle after the most extended one;
+    for a knee in its lock that eases back it is the (positive) angle it eases back to, where
+    early_knee_bending is 0 whether it eases back to +4 or +1 deg."""
+    deg = np.radians
+    ramp = lambda *pts: np.concatenate([np.linspace(a, b, 50) for a, b in zip(pts[:-1], pts[1:])])
+    assert gf.knee_lowest_after_peak(deg(ramp(2.0, 6.0, 1.0))) == pytest.approx(deg(1.0))
+    assert gf.knee_lowest_after_peak(deg(ramp(2.0, 6.0, 4.0))) == pytest.approx(deg(4.0))
+    assert gf.knee_lowest_after_peak(deg(ramp(-16.0, 3.0, -8.0))) == pytest.approx(deg(-8.0))   # the landing flexion is before the peak
+    assert gf.knee_lowest_after_peak(np.zeros(0)) == gf.KNEE_STRAIGHT

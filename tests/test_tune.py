@@ -363,3 +363,20 @@ def test_the_count_weight_prices_the_missing_features(normal_walking):
     assert s["counts"]["push_off_valley"] == 1.0 and s["counts"]["early_stance_knee"] == 1.0
     assert s["counts"]["swing_knee"] == 0.0
     assert cost - base == pytest.approx(50.0 * sum(s["counts"].values()))
+
+
+def test_the_knee_term_shrinks_as_a_locked_knee_nears_flexion(normal_walking):
+    """knee_terms: max(0, the most flexed angle after the most extended one + 3 deg), the mean of the
+    strides; NO_STRIDE_MISS for no stride or a fall. The default's knee stays in its lock, past straight,
+    so it misses by more than 3 deg (5.6 over the first 6 s); evaluate prices it by knee_weight."""
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, knee_terms
+
+    at = lambda d: {"early_knee_lowest_after_peak_rad": np.radians(d)}
+    assert knee_terms([at(2.0), at(0.0)]) == {"knee_above_flexion_rad": pytest.approx(np.radians(4.0))}
+    assert knee_terms([at(-5.0)]) == {"knee_above_flexion_rad": 0.0}
+    assert knee_terms([]) == {"knee_above_flexion_rad": NO_STRIDE_MISS}
+    assert knee_terms([at(-5.0)], fell=True) == {"knee_above_flexion_rad": NO_STRIDE_MISS}
+    base, _ = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, knee_weight=100.0)
+    assert np.radians(3.0) < s["knee"]["knee_above_flexion_rad"] < np.radians(8.0)
+    assert cost - base == pytest.approx(100.0 * s["knee"]["knee_above_flexion_rad"])

@@ -169,6 +169,10 @@ def build_parser() -> argparse.ArgumentParser:
                       help="weight of the feature-count term (per Section 3.1 feature, the fraction of the last "
                            "three right strides that fail acceptance 2's check; a run that falls fails each); "
                            "0 = off")
+    tune.add_argument("--knee-weight", type=non_negative_float, default=0.0,
+                      help="weight of the knee term (rad by which the right knee's most flexed angle after its most "
+                           "extended one in early stance stays above 3 deg of flexion, mean of the last three "
+                           "strides; a knee held in its lock counts how far it is from flexing); 0 = off")
     tune.add_argument("--falls-miss-features", action="store_true",
                       help="a run that falls misses each gait-feature term by 1 (as a run without a stride), so "
                            "the strides before a fall earn nothing; off by default, as tuning stages 1-42 ran")
@@ -302,7 +306,8 @@ def cmd_tune(args) -> int:
                 rms_weight=args.rms_weight, feature_weight=args.feature_weight, loop_weight=args.loop_weight,
                 normative_weight=args.normative_weight, strike_weight=args.strike_weight,
                 propulsion_timing_weight=args.propulsion_timing_weight, valley_weight=args.valley_weight,
-                count_weight=args.count_weight, falls_miss_features=args.falls_miss_features)
+                count_weight=args.count_weight, knee_weight=args.knee_weight,
+                falls_miss_features=args.falls_miss_features)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

@@ -84,6 +84,7 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     than the deepest within PUSH_OFF_TIMING of a stride around toe-off: 0 when the valley lies there; unlike
     push_off_from_toe_off it changes smoothly as a late-swing drop of the foot and the toe-off valley trade
     places), early_knee_flexion_rad (early_knee_bending over the first EARLY_STANCE_FRACTION of stance),
+    early_knee_lowest_after_peak_rad (knee_lowest_after_peak over the same samples),
     swing_knee_flexion_rad (the deepest flexion from toe-off to the next strike)."""
     a0, off, a1 = stride
     fy = Fy[a0:off]
@@ -112,6 +113,7 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
         "push_off_depth_rad": float(ank[:off - a0].mean() - ank[k_min]),
         "push_off_excess_rad": float(near_toe_off.min() - ank[k_min]),
         "early_knee_flexion_rad": early_knee_bending(stance_knee[:early(EARLY_STANCE_FRACTION)]),
+        "early_knee_lowest_after_peak_rad": knee_lowest_after_peak(stance_knee[:early(EARLY_STANCE_FRACTION)]),
         "swing_knee_flexion_rad": float(-knee[off:a1].min()),
     }
 
@@ -130,6 +132,18 @@ def early_knee_bending(knee: np.ndarray) -> float:
     knee = np.asarray(knee, dtype=float)
     most_extended = np.minimum(np.maximum.accumulate(knee), KNEE_STRAIGHT)
     return float(np.max(most_extended - knee, initial=0.0))      # initial: 0 for no sample
+
+
+def knee_lowest_after_peak(knee: np.ndarray) -> float:
+    """The knee's most flexed angle (rad, flexion negative) after its most extended sample (knee:
+    its angles from heel strike on; KNEE_STRAIGHT for no sample). Below straight it is minus the
+    flexion early_knee_bending measures from straight; above straight (a knee that stays in its
+    lock, docs/MODEL.md, Findings) it says how far from flexing the knee stays, where
+    early_knee_bending is 0 whatever that distance: the tuner's knee term (tune.knee_terms)."""
+    knee = np.asarray(knee, dtype=float)
+    if knee.size == 0:
+        return KNEE_STRAIGHT
+    return float(knee[int(np.argmax(knee)):].min())
 
 
 def feature_checks(f: dict) -> dict:

@@ -121,6 +121,22 @@ def count_terms(strides: list[dict], fell: bool = False) -> dict:
     return {k: float(np.mean([not c[k] for c in checks])) for k in gf.FEATURES}
 
 
+def knee_terms(strides: list[dict], fell: bool = False) -> dict:
+    """How far the early-stance knee stays from the flexion Section 3.1's feature needs (docs/MODEL.md,
+    Findings: the knee in its lock): knee_above_flexion_rad, the mean over the last three right strides
+    (strides: gait_features.run_features of the run) of max(0, the knee's most flexed angle after its
+    most extended one in early stance + EARLY_KNEE_MIN) (rad; gait_features.knee_lowest_after_peak).
+    It equals the feature term's early-stance miss for a knee that flexes from straight or from its lock,
+    and, unlike that miss, shrinks as a knee held past straight in its lock eases towards flexing. A run
+    that falls, or has no complete stride, misses it by NO_STRIDE_MISS."""
+    from . import gait_features as gf
+
+    if fell or not strides:
+        return {"knee_above_flexion_rad": NO_STRIDE_MISS}
+    return {"knee_above_flexion_rad": float(np.mean([max(0.0, f["early_knee_lowest_after_peak_rad"] + gf.EARLY_KNEE_MIN)
+                                                      for f in strides]))}
+
+
 def strike_terms(strides: list[dict]) -> dict:
     """How fast the right heel slides backwards as it strikes (docs/MODEL.md, Findings: the heel lands
     while the leg retracts faster than the body moves, and the ground then pushes it forwards, the
@@ -217,7 +233,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
              rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0,
              normative_weight: float = 0.0, strike_weight: float = 0.0,
              propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
-             count_weight: float = 0.0, falls_miss_features: bool = False) -> tuple[float, dict]:
+             count_weight: float = 0.0, knee_weight: float = 0.0,
+             falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -240,6 +257,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
            around toe-off)
          + count_weight x the sum of count_terms (per feature, the fraction of the last three right strides
            without it; a run that falls lacks each)
+         + knee_weight x knee_terms (rad by which the early-stance knee stays above the flexion the
+           feature needs, after its most extended moment)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -260,7 +279,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
-        if feature_weight or strike_weight or propulsion_timing_weight or valley_weight or count_weight:   # the last three right strides, measured once
+        if feature_weight or strike_weight or propulsion_timing_weight or valley_weight or count_weight \
+                or knee_weight:   # the last three right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                       kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
         if feature_weight:
@@ -275,6 +295,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["valley"] = valley_terms(strides, s["fell"])
         if count_weight:
             s["counts"] = count_terms(strides, s["fell"])
+        if knee_weight:
+            s["knee"] = knee_terms(strides, s["fell"])
     finally:
         sim.close()
     if s["diverged"]:
@@ -302,6 +324,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         cost += valley_weight * sum(s["valley"].values())
     if count_weight:
         cost += count_weight * sum(s["counts"].values())
+    if knee_weight:
+        cost += knee_weight * sum(s["knee"].values())
     if loop_weight:
         s["loops"] = loop_terms(params, duration)
         cost += loop_weight * sum(s["loops"].values())

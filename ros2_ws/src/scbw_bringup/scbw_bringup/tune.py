@@ -111,7 +111,7 @@ def count_terms(strides: list[dict], fell: bool = False) -> dict:
     (strides: gait_features.run_features of the run) that fail the check, 0 to 1. The feature term
     (feature_terms) adds up misses in BW, rad and stride fractions, so a search can trade a feature
     it has for a smaller miss of another (docs/MODEL.md, Tuning: stage 44 gave up the two
-    ground-reaction features for the knee's); this term counts each feature alike. A run that falls
+    ground-reaction features for the knee's, as then measured); this term counts each feature alike. A run that falls
     when fell is passed, or has no complete stride, lacks each (1)."""
     from . import gait_features as gf
 

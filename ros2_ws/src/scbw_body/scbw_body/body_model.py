@@ -185,8 +185,8 @@ def fall_index(q: np.ndarray, qd: np.ndarray, params, limits: tuple[float, float
     generalised velocity beyond DIVERGED_RATE, or a non-finite state. `limits` (the trunk's
     COM distance from the hip, the fall height) spares looking them up at every window."""
     r, fall_height = limits or fall_limits(params)
-    k, diverged = first_fall(np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qd, dtype=float),
-                             float(r), float(fall_height), DIVERGED_RATE)
+    k, diverged = first_fall(np.asarray(q, dtype=float), np.asarray(qd, dtype=float), float(r), float(fall_height),
+                             DIVERGED_RATE)     # no copy: the window's q and qd are views of one array
     return (None, False) if k < 0 else (int(k), bool(diverged))
 
 

@@ -101,6 +101,7 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     stance_knee = knee[a0:off]
     p = peaks(smooth, VGRF_PEAK_PROMINENCE)
     early = lambda fraction: max(1, int(fraction * n))   # samples; a stance of a few samples still has one
+    early_knee = stance_knee[:early(EARLY_STANCE_FRACTION)]
     return {
         "vgrf_peaks": p,
         "vgrf_peak_values_bw": [float(smooth[k]) for k in p],
@@ -112,8 +113,8 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
         "push_off_from_toe_off": abs((a0 + k_min) - off) / (a1 - a0),
         "push_off_depth_rad": float(ank[:off - a0].mean() - ank[k_min]),
         "push_off_excess_rad": float(near_toe_off.min() - ank[k_min]),
-        "early_knee_flexion_rad": early_knee_bending(stance_knee[:early(EARLY_STANCE_FRACTION)]),
-        "early_knee_lowest_after_peak_rad": knee_lowest_after_peak(stance_knee[:early(EARLY_STANCE_FRACTION)]),
+        "early_knee_flexion_rad": early_knee_bending(early_knee),
+        "early_knee_lowest_after_peak_rad": knee_lowest_after_peak(early_knee),
         "swing_knee_flexion_rad": float(-knee[off:a1].min()),
     }
 

@@ -279,8 +279,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
-        if feature_weight or strike_weight or propulsion_timing_weight or valley_weight or count_weight \
-                or knee_weight:   # the last three right strides, measured once
+        if any((feature_weight, strike_weight, propulsion_timing_weight, valley_weight, count_weight,
+                knee_weight)):   # the terms of the last three right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                       kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
         if feature_weight:
@@ -308,24 +308,12 @@ def evaluate(params: Params, duration: float, target_speed: float,
     cost += 10.0 * (1.0 + s["hip_correlation"])                               # legs in antiphase, not hopping
     expected = 2.0 * params.pattern_generator.f_PG * t_end - 2.0           # heel strikes of both feet
     cost += 5.0 * max(expected - (s["strides"] + s["left_strikes"]), 0.0)  # steps, not shuffling
-    if posture_weight:
-        cost += posture_weight * sum(s["posture"].values())
-    if timing_weight:
-        cost += timing_weight * sum(s["timing"].values())
-    if feature_weight:
-        cost += feature_weight * sum(s["features"].values())
-    if normative_weight:
-        cost += normative_weight * sum(s["normative"].values())
-    if strike_weight:
-        cost += strike_weight * sum(s["strike"].values())
-    if propulsion_timing_weight:
-        cost += propulsion_timing_weight * sum(s["propulsion_timing"].values())
-    if valley_weight:
-        cost += valley_weight * sum(s["valley"].values())
-    if count_weight:
-        cost += count_weight * sum(s["counts"].values())
-    if knee_weight:
-        cost += knee_weight * sum(s["knee"].values())
+    priced = (("posture", posture_weight), ("timing", timing_weight), ("features", feature_weight),
+              ("normative", normative_weight), ("strike", strike_weight), ("propulsion_timing", propulsion_timing_weight),
+              ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight))
+    for key, weight in priced:          # each term that was measured above, in this order
+        if weight:
+            cost += weight * sum(s[key].values())
     if loop_weight:
         s["loops"] = loop_terms(params, duration)
         cost += loop_weight * sum(s["loops"].values())

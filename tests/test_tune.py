@@ -380,3 +380,35 @@ def test_the_knee_term_shrinks_as_a_locked_knee_nears_flexion(normal_walking):
     cost, s = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, knee_weight=100.0)
     assert np.radians(3.0) < s["knee"]["knee_above_flexion_rad"] < np.radians(8.0)
     assert cost - base == pytest.approx(100.0 * s["knee"]["knee_above_flexion_rad"])
+
+
+def test_the_lock_term_is_the_stance_knees_mean_lock_torque(normal_walking):
+    """lock_terms: the mean |Eq. 1 torque| of the right knee over the stance samples of the last three
+    right strides, over weight x leg length; 0 for a knee held off its lock; NO_STRIDE_MISS for no stride
+    or a fall. On made-up strides (1 s each, 0.6 s of stance) a knee resting 0.02 rad past straight in
+    stance carries K_k x 0.02; the default's VA presses its knee into the lock (docs/MODEL.md, Findings:
+    the knee in its lock), and evaluate prices the term by lock_weight."""
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, lock_terms
+    from scbw_body.kinematics import LEG_JOINTS_IN_Q
+
+    p = normal_walking
+    dt = p.simulation.dt
+    n = int(round(5.0 / dt))
+    t = np.arange(n) * dt
+    stance = (t % 1.0) >= 0.4                       # strikes at 0.4, 1.4, ... s; toe-off 0.6 s later
+    grf_y = np.zeros((n, 4))
+    grf_y[stance, 0] = grf_y[stance, 1] = 300.0
+    right_knee = LEG_JOINTS_IN_Q[1]                 # q index of the right knee (Eq. 18 angle)
+    q, qd = np.zeros((n, 9)), np.zeros((n, 9))
+    q[:, right_knee] = np.where(stance, 0.02, -1.0)   # past straight in stance, flexed in swing
+    weight, length = 700.0, 0.9
+    load = lock_terms(p, q, qd, grf_y, weight, length)["knee_lock_load"]
+    assert load == pytest.approx(p.knee_lock.K_k * 0.02 / (weight * length))
+    q[:, right_knee] = np.where(stance, -0.1, -1.0)   # off its lock in stance
+    assert lock_terms(p, q, qd, grf_y, weight, length) == {"knee_lock_load": 0.0}
+    assert lock_terms(p, q, qd, np.zeros((n, 4)), weight, length) == {"knee_lock_load": NO_STRIDE_MISS}
+    assert lock_terms(p, q, qd, grf_y, weight, length, fell=True) == {"knee_lock_load": NO_STRIDE_MISS}
+    base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, lock_weight=100.0)
+    assert 0.1 < s["lock"]["knee_lock_load"] < 0.6
+    assert cost - base == pytest.approx(100.0 * s["lock"]["knee_lock_load"])

@@ -173,6 +173,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="weight of the knee term (rad by which the right knee's most flexed angle after its most "
                            "extended one in early stance stays above 3 deg of flexion, mean of the last three "
                            "strides; a knee held in its lock counts how far it is from flexing); 0 = off")
+    tune.add_argument("--lock-weight", type=non_negative_float, default=0.0,
+                      help="weight of the lock term (the right stance knee's mean knee-lock torque, Eq. 1, over body "
+                           "weight x leg length, last three strides; 0 for a knee held off its lock); 0 = off")
     tune.add_argument("--falls-miss-features", action="store_true",
                       help="a run that falls misses each gait-feature term by 1 (as a run without a stride), so "
                            "the strides before a fall earn nothing; off by default, as tuning stages 1-42 ran")
@@ -306,7 +309,7 @@ def cmd_tune(args) -> int:
                 rms_weight=args.rms_weight, feature_weight=args.feature_weight, loop_weight=args.loop_weight,
                 normative_weight=args.normative_weight, strike_weight=args.strike_weight,
                 propulsion_timing_weight=args.propulsion_timing_weight, valley_weight=args.valley_weight,
-                count_weight=args.count_weight, knee_weight=args.knee_weight,
+                count_weight=args.count_weight, knee_weight=args.knee_weight, lock_weight=args.lock_weight,
                 falls_miss_features=args.falls_miss_features)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0

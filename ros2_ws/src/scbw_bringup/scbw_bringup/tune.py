@@ -137,6 +137,30 @@ def knee_terms(strides: list[dict], fell: bool = False) -> dict:
                                                       for f in strides]))}
 
 
+def lock_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_y: np.ndarray, weight: float, leg_length: float,
+               fell: bool = False) -> dict:
+    """How hard the right stance knee is pressed into Eq. 1's lock (docs/MODEL.md, Findings: the knee in
+    its lock): knee_lock_load, the mean over the stance samples (heel strike to toe-off) of the last three
+    right strides of |tau_lock| (Eq. 1, scbw_body.knee_lock.knee_lock_torque, Nm) over weight (N) x
+    leg_length (m). A knee held off its lock, as a human stance knee is, has 0; the default's VA presses
+    it past straight with 100-450 Nm (0.3 on average). Unlike the knee term's angle, which the lock's
+    stiff spring holds within a few degrees whatever the press, this falls as VA's press eases, so a
+    search has a gradient out of the lock. A run that falls, or has no complete stride, misses it by
+    NO_STRIDE_MISS, more than any walk's."""
+    from scbw_body.kinematics import leg_angles
+    from scbw_body.knee_lock import knee_lock_torque
+    from . import gait_features as gf
+
+    strides = gf.right_strides(grf_y, params.simulation.dt, 3)
+    if fell or not strides:
+        return {"knee_lock_load": NO_STRIDE_MISS}
+    k = params.knee_lock
+    theta, theta_dot = leg_angles(q)[:, 0, 1], leg_angles(qd)[:, 0, 1]     # the right knee (rad, rad/s)
+    stance = np.concatenate([np.arange(s0, off) for s0, off, _ in strides])
+    tau = [abs(knee_lock_torque(theta[i], theta_dot[i], k.K_k, k.B_k, k.theta_min, k.theta_max)) for i in stance]
+    return {"knee_lock_load": float(np.mean(tau)) / (weight * leg_length)}
+
+
 def strike_terms(strides: list[dict]) -> dict:
     """How fast the right heel slides backwards as it strikes (docs/MODEL.md, Findings: the heel lands
     while the leg retracts faster than the body moves, and the ground then pushes it forwards, the
@@ -233,7 +257,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0,
              normative_weight: float = 0.0, strike_weight: float = 0.0,
              propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
-             count_weight: float = 0.0, knee_weight: float = 0.0,
+             count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
              falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
@@ -259,6 +283,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
            without it; a run that falls lacks each)
          + knee_weight x knee_terms (rad by which the early-stance knee stays above the flexion the
            feature needs, after its most extended moment)
+         + lock_weight x lock_terms (the right stance knee's mean lock torque, Eq. 1, over weight x leg length)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -297,6 +322,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["counts"] = count_terms(strides, s["fell"])
         if knee_weight:
             s["knee"] = knee_terms(strides, s["fell"])
+        if lock_weight:
+            s["lock"] = lock_terms(params, a["q"], a["qd"], a["grf_y"], sim.weight, sim.body.anth.leg_length, s["fell"])
     finally:
         sim.close()
     if s["diverged"]:
@@ -310,7 +337,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
     cost += 5.0 * max(expected - (s["strides"] + s["left_strikes"]), 0.0)  # steps, not shuffling
     priced = (("posture", posture_weight), ("timing", timing_weight), ("features", feature_weight),
               ("normative", normative_weight), ("strike", strike_weight), ("propulsion_timing", propulsion_timing_weight),
-              ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight))
+              ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight),
+              ("lock", lock_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

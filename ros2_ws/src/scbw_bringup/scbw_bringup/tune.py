@@ -143,7 +143,7 @@ def lock_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_y: np.ndarray,
     its lock): knee_lock_load, the mean over the stance samples (heel strike to toe-off) of the last three
     right strides of |tau_lock| (Eq. 1, scbw_body.knee_lock.knee_lock_torque, Nm) over weight (N) x
     leg_length (m). A knee held off its lock, as a human stance knee is, has 0; the default's VA presses
-    it past straight with 100-450 Nm (0.3 on average). Unlike the knee term's angle, which the lock's
+    it past straight with 100-456 Nm (0.27 on average, 10 s). Unlike the knee term's angle, which the lock's
     stiff spring holds within a few degrees whatever the press, this falls as VA's press eases, so a
     search has a gradient out of the lock. A run that falls, or has no complete stride, misses it by
     NO_STRIDE_MISS, more than any walk's."""

@@ -25,6 +25,50 @@ from scbw_core.params import ParamError, load_scenario
 DEFAULT_SCENARIO = "normal_walking"
 EXIT_BAD_INPUT = 2
 
+# The cost terms' weights of `scbw tune` (tune.evaluate's keywords, flag --x-y -> x_y_weight): flag, default, help
+TUNE_TERM_WEIGHTS = (
+    ("--posture-weight", 0.0,
+     "weight of the posture term (stance knee flexion beyond 20 deg, trunk lean "
+     "beyond 9 deg, ankle resting on its range limit); 0 = off"),
+    ("--timing-weight", 0.0,
+     "weight of the timing term (heel strikes away from the end of the pattern "
+     "generator's FOW epoch, stance fraction away from the normative); 0 = off"),
+    ("--rms-weight", 1.0,
+     "cost per degree of limit-cycle RMS (capped at 30 deg), for a run that does not fall "
+     "(default 1)"),
+    ("--feature-weight", 0.0,
+     "weight of the gait-feature term (BW, rad and stride fractions by which the last three "
+     "right strides miss Section 3.1's features, as tests/test_gait.py asserts them); 0 = off"),
+    ("--loop-weight", 0.0,
+     "weight of the loop term (the walk goes on for more than half of 15 s without u_d or "
+     "without u_ves: two more runs per candidate); 0 = off"),
+    ("--normative-weight", 0.0,
+     "weight of the normative term (RMS, in BW and rad, of the mean right gait cycle's ground "
+     "reaction and joint angles from data/normative's at the target speed); 0 = off"),
+    ("--strike-weight", 0.0,
+     "weight of the strike term (m/s by which the right heel slides backwards as it strikes, "
+     "mean of the last three strides); 0 = off"),
+    ("--propulsion-timing-weight", 0.0,
+     "weight of the propulsion-timing term (fractions of stance by which the right foot's "
+     "horizontal force turns forwards and peaks away from the normative stance's, mean of "
+     "the last three strides); 0 = off"),
+    ("--valley-weight", 0.0,
+     "weight of the valley term (rad by which the right ankle's deepest plantarflexion lies "
+     "below the deepest within 0.15 of a stride around toe-off, mean of the last three "
+     "strides); 0 = off"),
+    ("--count-weight", 0.0,
+     "weight of the feature-count term (per Section 3.1 feature, the fraction of the last "
+     "three right strides that fail acceptance 2's check; a run that falls fails each); "
+     "0 = off"),
+    ("--knee-weight", 0.0,
+     "weight of the knee term (rad by which the right knee's most flexed angle after its most "
+     "extended one in early stance stays above 3 deg of flexion, mean of the last three "
+     "strides; a knee held in its lock counts how far it is from flexing); 0 = off"),
+    ("--lock-weight", 0.0,
+     "weight of the lock term (the right stance knee's mean knee-lock torque, Eq. 1, over body "
+     "weight x leg length, last three strides; 0 for a knee held off its lock); 0 = off"),
+)
+
 
 def positive_seconds(text: str) -> float:
     try:
@@ -136,46 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--workers", type=positive_int, default=2)
     tune.add_argument("--dt-halving", action="store_true",
                       help="also run every candidate at half the physics step; the worse run counts")
-    tune.add_argument("--posture-weight", type=non_negative_float, default=0.0,
-                      help="weight of the posture term (stance knee flexion beyond 20 deg, trunk lean "
-                           "beyond 9 deg, ankle resting on its range limit); 0 = off")
-    tune.add_argument("--timing-weight", type=non_negative_float, default=0.0,
-                      help="weight of the timing term (heel strikes away from the end of the pattern "
-                           "generator's FOW epoch, stance fraction away from the normative); 0 = off")
-    tune.add_argument("--rms-weight", type=non_negative_float, default=1.0,
-                      help="cost per degree of limit-cycle RMS (capped at 30 deg), for a run that does not fall "
-                           "(default 1)")
-    tune.add_argument("--feature-weight", type=non_negative_float, default=0.0,
-                      help="weight of the gait-feature term (BW, rad and stride fractions by which the last three "
-                           "right strides miss Section 3.1's features, as tests/test_gait.py asserts them); 0 = off")
-    tune.add_argument("--loop-weight", type=non_negative_float, default=0.0,
-                      help="weight of the loop term (the walk goes on for more than half of 15 s without u_d or "
-                           "without u_ves: two more runs per candidate); 0 = off")
-    tune.add_argument("--normative-weight", type=non_negative_float, default=0.0,
-                      help="weight of the normative term (RMS, in BW and rad, of the mean right gait cycle's ground "
-                           "reaction and joint angles from data/normative's at the target speed); 0 = off")
-    tune.add_argument("--strike-weight", type=non_negative_float, default=0.0,
-                      help="weight of the strike term (m/s by which the right heel slides backwards as it strikes, "
-                           "mean of the last three strides); 0 = off")
-    tune.add_argument("--propulsion-timing-weight", type=non_negative_float, default=0.0,
-                      help="weight of the propulsion-timing term (fractions of stance by which the right foot's "
-                           "horizontal force turns forwards and peaks away from the normative stance's, mean of "
-                           "the last three strides); 0 = off")
-    tune.add_argument("--valley-weight", type=non_negative_float, default=0.0,
-                      help="weight of the valley term (rad by which the right ankle's deepest plantarflexion lies "
-                           "below the deepest within 0.15 of a stride around toe-off, mean of the last three "
-                           "strides); 0 = off")
-    tune.add_argument("--count-weight", type=non_negative_float, default=0.0,
-                      help="weight of the feature-count term (per Section 3.1 feature, the fraction of the last "
-                           "three right strides that fail acceptance 2's check; a run that falls fails each); "
-                           "0 = off")
-    tune.add_argument("--knee-weight", type=non_negative_float, default=0.0,
-                      help="weight of the knee term (rad by which the right knee's most flexed angle after its most "
-                           "extended one in early stance stays above 3 deg of flexion, mean of the last three "
-                           "strides; a knee held in its lock counts how far it is from flexing); 0 = off")
-    tune.add_argument("--lock-weight", type=non_negative_float, default=0.0,
-                      help="weight of the lock term (the right stance knee's mean knee-lock torque, Eq. 1, over body "
-                           "weight x leg length, last three strides; 0 for a knee held off its lock); 0 = off")
+    for flag, default, text in TUNE_TERM_WEIGHTS:
+        tune.add_argument(flag, type=non_negative_float, default=default, help=text)
     tune.add_argument("--falls-miss-features", action="store_true",
                       help="a run that falls misses each gait-feature term by 1 (as a run without a stride), so "
                            "the strides before a fall earn nothing; off by default, as tuning stages 1-42 ran")
@@ -302,15 +308,12 @@ def cmd_tune(args) -> int:
                          "reset_on_contact, addition A2); the timing term measures strikes against the "
                          "free-running pattern generator and means nothing then")
     from .tune import tune
+    names = (flag[2:].replace("-", "_") for flag, _, _ in TUNE_TERM_WEIGHTS)    # --knee-weight -> knee_weight
+    weights = {name: getattr(args, name) for name in names}
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,
                 args.target_speed, args.out, workers=args.workers,
                 dt_halving=args.dt_halving, start_perturbation=args.start_perturbation,
-                posture_weight=args.posture_weight, timing_weight=args.timing_weight, speed_weight=args.speed_weight,
-                rms_weight=args.rms_weight, feature_weight=args.feature_weight, loop_weight=args.loop_weight,
-                normative_weight=args.normative_weight, strike_weight=args.strike_weight,
-                propulsion_timing_weight=args.propulsion_timing_weight, valley_weight=args.valley_weight,
-                count_weight=args.count_weight, knee_weight=args.knee_weight, lock_weight=args.lock_weight,
-                falls_miss_features=args.falls_miss_features)
+                speed_weight=args.speed_weight, falls_miss_features=args.falls_miss_features, **weights)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

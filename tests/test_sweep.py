@@ -1,11 +1,16 @@
 """`scbw sweep`: the settings it tries, and that its runs are the runs of `scbw run --headless`."""
 from __future__ import annotations
 
+import dataclasses
+import json
+
+import numpy as np
 import pytest
 
 from scbw_bringup.run import run_headless
 from scbw_bringup import gait_features as gf
-from scbw_bringup.sweep import SUMMARY_KEYS, features_met, format_row, free_specs, parse_spec, settings, sweep
+from scbw_bringup.sweep import (SUMMARY_KEYS, draws_summary, features_met, format_row, free_specs, parse_spec,
+                                random_settings, settings, sweep)
 from scbw_core.params import ParamError, load_scenario
 
 from conftest import ROOT, run_cli
@@ -81,3 +86,74 @@ def test_free_sweeps_every_free_value_alone(tmp_path):
     tied.write_text('name = "tune_tied"\n[free]\n"muscles.act_length[*]" = [0.02, 1.2]\n')
     with pytest.raises(ParamError, match="tied vector"):
         free_specs(load_scenario(tied), [0.5], [0.1])
+
+
+TABLE = ('name = "tune_table"\n[free]\n"muscles.Theta_eq[1]" = [-0.4, 0.0]\n'
+         '"cerebrocerebellum.output_scale" = [1.0, 100.0]\n')
+
+
+def test_random_draws_move_every_free_value_at_once_within_its_range(normal_walking):
+    """random_settings: each draw sets every [free] value, to x + sigma (hi - lo) z clipped to [lo, hi];
+    the same seed gives the same draws, another seed others; a scenario without a table is refused."""
+    free = {"muscles.Theta_eq[1]": (-0.4, 0.0), "cerebrocerebellum.output_scale": (1.0, 100.0)}
+    p = dataclasses.replace(normal_walking, free=free)
+    theta0 = p.values["muscles"]["Theta_eq"][1]              # -0.168 rad in [-0.4, 0]
+    scale0 = p.values["cerebrocerebellum"]["output_scale"]     # 10.68 in [1, 100]
+    draws = random_settings(p, 400, 0.2, 7)
+    assert len(draws) == 400 and all(set(d) == set(free) for d in draws)
+    for k, (lo, hi) in free.items():
+        x = np.array([d[k] for d in draws])
+        assert lo <= x.min() and x.max() <= hi and len(set(x)) > 200
+    # Theta_eq[1]'s bounds lie 2.1 and 2.9 spreads away: its draws spread by sigma x the range, 0.08 rad
+    theta = np.array([d["muscles.Theta_eq[1]"] for d in draws])
+    assert np.std(theta - theta0) / 0.4 == pytest.approx(0.2, rel=0.15)
+    assert abs(np.mean(theta) - theta0) < 0.02
+    # output_scale's lower bound lies 0.49 spreads below it: P(z < -0.49) = 0.31 of the draws are clipped to it
+    scale = np.array([d["cerebrocerebellum.output_scale"] for d in draws])
+    assert np.mean(scale == 1.0) == pytest.approx(0.31, abs=0.07) and scale.max() > scale0 + 19.8
+    assert random_settings(p, 3, 0.2, 7) == draws[:3] and random_settings(p, 3, 0.2, 8) != draws[:3]
+    with pytest.raises(ParamError, match="no \\[free\\] table.*--free-table"):
+        random_settings(normal_walking, 3, 0.2, 7)
+
+
+def test_draws_summary_counts_walks_repeating_walks_and_features():
+    feats = lambda **has: {"fraction_of_strides_with": {f: has.get(f, 0.0) for f in gf.FEATURES}}
+    run = lambda fell, rms, f: {"fell": fell, "limit_cycle_rms_deg": rms, "gait_features": f}
+    rows = [{"runs": [run(False, 0.1, feats(swing_knee=1.0))]},                          # the scenario: not counted
+            {"runs": [run(False, 0.5, feats(swing_knee=1.0)), run(False, 1.5, feats(swing_knee=1.0))]},
+            {"runs": [run(False, 0.5, feats(swing_knee=1.0)), run(False, 9.0, feats(swing_knee=0.5))]},
+            {"runs": [run(False, 0.5, feats(swing_knee=1.0)), run(True, None, None)]}]
+    lines = draws_summary(rows)
+    assert lines[0] == "3 draws: 2 walk from every start, 1 of them with strides repeating to < 2 deg"
+    assert "  swing_knee: 1 of the walks, 1 of the repeating" in lines
+    assert "  vgrf_two_peaks: 0 of the walks, 0 of the repeating" in lines
+
+
+def test_random_sweep_from_the_command_line(tmp_path, normal_walking):
+    """--random N --free-table FILE: the default swept around its own values with another file's table; the
+    JSON holds the draws, which are random_settings' for that table; bad combinations stop with a message."""
+    table = tmp_path / "tune_table.toml"
+    table.write_text(TABLE)
+    out = tmp_path / "draws.json"
+    r = run_cli("sweep", "normal_walking", "--random", "2", "--sigma", "0.1", "--seed", "5", "--free-table", table,
+                "--duration", "0.3", "--start-perturbation", "0", "--workers", "1", "--json", out, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert "  draw 2: ok" in r.stdout and "2 draws: 2 walk from every start" in r.stdout
+    d = json.loads(out.read_text())
+    assert d["random"] == {"n": 2, "sigma": 0.1, "seed": 5, "free_table": str(table)}
+    p = dataclasses.replace(normal_walking, free=load_scenario(table).free)
+    assert [row["changes"] for row in d["rows"]] == [{}] + random_settings(p, 2, 0.1, 5)
+    f = run_cli("sweep", "normal_walking", "--free", "--free-table", table, "--factors", "0.5", "--offsets", "0.1",
+                "--duration", "0.3", "--start-perturbation", "0", "--workers", "1", cwd=ROOT)
+    assert f.returncode == 0 and "cerebrocerebellum.output_scale=5.34" in f.stdout, f.stderr
+    empty = tmp_path / "no_table.toml"
+    empty.write_text('name = "no_table"\n')
+    for bad, expected in ((["--random", "0"], "whole number > 0"), (["--random", "2", "--sigma", "1.5"], "(0, 1]"),
+                          (["--sigma", "0.1", "--free"], "give --random N"),
+                          (["--random", "2", "--free"], "every [free] value at once"),
+                          (["ground.mu_k=0.5", "--random", "2"], "every [free] value at once"),
+                          (["ground.mu_k=0.5", "--free-table", table], "--free or --random"),
+                          (["--random", "2", "--free-table", empty], "has no [free] table"),
+                          (["--random", "2"], "give one with --free-table")):
+        b = run_cli("sweep", "normal_walking", *bad, cwd=ROOT)
+        assert b.returncode == 2 and expected in b.stderr and "Traceback" not in b.stderr, (bad, b.stderr)

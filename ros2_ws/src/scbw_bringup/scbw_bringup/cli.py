@@ -6,7 +6,8 @@
     scbw bench [--json FILE] [--duration S]
     scbw tune SCENARIO [--duration S] [--generations G] [--popsize P] [--out FILE.json]
     scbw stability [SCENARIO] [--at-cycle K] [--cycles N] [--eps E] [--coordinate NAME] [--json FILE]
-    scbw sweep SCENARIO [KEY=V1,V2,... ...] [--free] [--grid] [--duration S] [--start-perturbation RAD] [--json FILE]
+    scbw sweep SCENARIO [KEY=V1,V2,... ...] [--free | --random N [--sigma S] [--seed K]] [--free-table FILE] [--grid]
+               [--duration S] [--start-perturbation RAD] [--json FILE]
 
 Bad input (a parameter or scenario file, a command-line value) stops with a message that
 names the file, the key and what was expected, and a non-zero exit status; no traceback
@@ -15,6 +16,7 @@ and no simulation.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -87,6 +89,16 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number > 0, got '{text}'") from None
     if v <= 0:
         raise argparse.ArgumentTypeError(f"expected a whole number > 0, got '{text}'")
+    return v
+
+
+def unit_fraction(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got '{text}'") from None
+    if not math.isfinite(v) or not 0 < v <= 1:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got '{text}'")
     return v
 
 
@@ -191,7 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
                            "the mean cost of the four runs counts (a gait, not one lucky run); 0 = off")
     tune.add_argument("--out", type=output_file, default=Path("tune-best.json"))
 
-    sw = sub.add_parser("sweep", help="the walk with one value (or a grid of values) changed, from several starts")
+    sw = sub.add_parser("sweep", help="the walk with one value (or a grid of values, or random draws of all [free] "
+                                             "values) changed, from several starts")
     sw.add_argument("scenario", help="scenario name or file")
     sw.add_argument("specs", nargs="*", metavar="KEY=V1,V2,...",
                     help="a parameter (section.key, section.key[i], section.key[*]) and the values to try")
@@ -200,6 +213,15 @@ def build_parser() -> argparse.ArgumentParser:
                          "those with a range in x >= 0 times each of --factors, the others by -/+ each of --offsets")
     sw.add_argument("--factors", default="0.8,0.9,1.1,1.25", help="with --free (default 0.8,0.9,1.1,1.25)")
     sw.add_argument("--offsets", default="0.05,0.1", help="with --free (default 0.05,0.1)")
+    sw.add_argument("--random", type=positive_int, metavar="N",
+                    help="instead: N draws, each moving every value of the [free] table at once by a normal draw of "
+                         "--sigma times its range, clipped to the range (a neighbourhood, not one axis at a time)")
+    sw.add_argument("--sigma", type=unit_fraction, help="with --random: the draws' spread as a fraction of each [free] "
+                                                        "range, as scbw tune's --sigma (default 0.05)")
+    sw.add_argument("--seed", type=positive_int, help="with --random: the draws' seed (default 1)")
+    sw.add_argument("--free-table", type=Path, metavar="FILE",
+                    help="with --free or --random: use this scenario file's [free] table (keys and ranges) "
+                         "around SCENARIO's own values, e.g. a tuning file's around the default")
     sw.add_argument("--grid", action="store_true", help="try every combination of the keys' values (default: "
                                                         "each value alone)")
     sw.add_argument("--duration", type=positive_seconds, default=20.0, help="simulated seconds per run (default 20)")
@@ -319,25 +341,49 @@ def cmd_tune(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import format_row, free_specs, parse_numbers, parse_spec, progress, sweep, write_json
+    from .sweep import (draws_summary, format_row, free_specs, parse_numbers, parse_spec, progress, random_settings,
+                        sweep, write_json)
 
     specs = [parse_spec(t) for t in args.specs]
-    if not specs and not args.free:
-        raise ParamError("sweep: give at least one KEY=V1,V2,... or --free")
+    if args.random is not None and (specs or args.free or args.grid):
+        raise ParamError("sweep: --random moves every [free] value at once; give no KEY=V1,V2,..., --free or --grid "
+                         "with it")
+    if args.random is None and (args.sigma is not None or args.seed is not None):
+        raise ParamError("sweep: --sigma and --seed set the draws of --random; give --random N with them")
+    if not specs and not args.free and args.random is None:
+        raise ParamError("sweep: give at least one KEY=V1,V2,..., --free or --random N")
     if args.free and args.grid:
         raise ParamError("sweep: --free moves one value at a time; with --grid it would try every combination of "
                          "all [free] values (4^30 runs for the default's table): use one or the other")
+    if args.free_table is not None and not (args.free or args.random is not None):
+        raise ParamError("sweep: --free-table gives the table that --free or --random moves; give one of them")
     factors = parse_numbers(args.factors, "--factors", positive=True)
     offsets = parse_numbers(args.offsets, "--offsets", positive=True)
     params = load_scenario(args.scenario)
+    if args.free_table is not None:
+        table = load_scenario(args.free_table).free
+        if not table:
+            raise ParamError(f"sweep --free-table: {args.free_table} has no [free] table")
+        params = dataclasses.replace(params, free=dict(table))
     if args.free:
         specs += free_specs(params, factors, offsets)
-    rows = sweep(params, specs, args.duration, args.start_perturbation, args.grid, args.workers, log=progress)
+    random = None
+    if args.random is not None:
+        random = {"n": args.random, "sigma": 0.05 if args.sigma is None else args.sigma,
+                  "seed": 1 if args.seed is None else args.seed,
+                  "free_table": str(args.free_table) if args.free_table is not None else None}
+        draws = random_settings(params, random["n"], random["sigma"], random["seed"])
+    rows = sweep(params, specs, args.duration, args.start_perturbation, args.grid, args.workers, log=progress,
+                 draws=None if random is None else draws)
     print(f"{params.scenario_name}: {args.duration:g} s from {len(rows[0]['runs'])} start(s)")
-    for row in rows:
-        print("  " + format_row(row))
+    for k, row in enumerate(rows):
+        print("  " + format_row(row, None if random is None else (f"draw {k}" if k else "(scenario as it is)")))
+    if random is not None:
+        print(f"{params.scenario_name}, sigma {random['sigma']:g}, seed {random['seed']}:")
+        for line in draws_summary(rows):
+            print("  " + line)
     if args.json:
-        write_json(args.json, params.scenario_name, args.duration, args.start_perturbation, args.grid, rows)
+        write_json(args.json, params.scenario_name, args.duration, args.start_perturbation, args.grid, rows, random)
     return 0
 
 

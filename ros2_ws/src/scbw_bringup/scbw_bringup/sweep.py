@@ -10,6 +10,12 @@ that a fall that only one start meets is told apart from a value that cannot wal
 Findings: a fall time measures how finely a fit is tuned to its start). The scenario itself,
 unchanged, is the first row. Each run goes through the same objects as `scbw run --headless`,
 and also reports Section 3.1's gait features as `scbw report` measures them (gait_features).
+
+`--free` moves each value of the scenario's [free] table alone; `--random N` moves all of them at
+once, N times, each by a normal draw (random_settings): how far a fit's neighbourhood walks, where a
+one-at-a-time sweep only looks along its axes. `--free-table FILE` takes the table (the keys and
+their ranges) from another scenario file, so that a scenario without one, such as the default, can
+be swept around its own values.
 """
 from __future__ import annotations
 
@@ -19,6 +25,8 @@ import math
 import multiprocessing as mp
 import sys
 import time
+
+import numpy as np
 
 from scbw_core.params import ParamError, Params, parse_path
 
@@ -63,7 +71,7 @@ def free_specs(params: Params, factors: list[float], offsets: list[float]) -> li
     `factors`; one whose range reaches below 0 (angles, signed gains, phases) is moved by -d and
     +d for each d of `offsets`. Values are not held to the [free] bounds."""
     if not params.free:
-        raise ParamError(f"sweep --free: {params.scenario_name} has no [free] table")
+        raise ParamError(f"sweep --free: {params.scenario_name} has no [free] table (give one with --free-table)")
     specs = []
     for key, (lo, _) in params.free.items():
         if "[*]" in key:
@@ -72,6 +80,27 @@ def free_specs(params: Params, factors: list[float], offsets: list[float]) -> li
         values = [x * f for f in factors] if lo >= 0.0 else sorted(x + sign * d for d in offsets for sign in (-1, 1))
         specs.append((key, values))
     return specs
+
+
+def random_settings(params: Params, n: int, sigma: float, seed: int) -> list[dict]:
+    """`scbw sweep --random N`: N settings, each moving every value of the scenario's [free] table at
+    once to x + sigma (hi - lo) z, z drawn from N(0, 1), clipped to [lo, hi]: sigma is in the units of
+    `scbw tune --sigma` (each range scaled to [0, 1]). The draws depend on seed alone; the scenario
+    unchanged is not among them (sweep puts it first)."""
+    if not params.free:
+        raise ParamError(f"sweep --random: {params.scenario_name} has no [free] table (give one with --free-table)")
+    for key in params.free:
+        if "[*]" in key:
+            raise ParamError(f"sweep --random: '{key}': a tied vector has no one value to move")
+    keys = list(params.free)
+    lo, hi = (np.array([params.free[k][i] for k in keys]) for i in (0, 1))
+    x0 = np.array([_current(params, k) for k in keys])
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        x = np.clip(x0 + sigma * (hi - lo) * rng.standard_normal(len(keys)), lo, hi)
+        out.append({k: float(v) for k, v in zip(keys, x)})
+    return out
 
 
 def settings(specs: list[tuple[str, list[float]]], grid: bool) -> list[dict]:
@@ -109,11 +138,12 @@ def features_met(run: dict) -> int | None:
 
 
 def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float, start_perturbation: float = 0.03,
-          grid: bool = False, workers: int = 2, log=None) -> list[dict]:
+          grid: bool = False, workers: int = 2, log=None, draws: list[dict] | None = None) -> list[dict]:
     """Run every setting from every start; one row per setting: its changes and the runs' summaries.
-    Every setting is checked (Params.with_values) before anything runs."""
+    The settings are those of specs (settings()), or, given draws (random_settings), the scenario
+    unchanged and then each draw. Every setting is checked (Params.with_values) before anything runs."""
     rows = []
-    for changes in settings(specs, grid):
+    for changes in (settings(specs, grid) if draws is None else [{}] + draws):
         p = params.with_values(changes, origin="sweep") if changes else params
         rows.append({"changes": changes, "starts": perturbed_starts(p, start_perturbation)})
     n = len(rows[0]["starts"])                                  # runs per setting
@@ -128,23 +158,50 @@ def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float,
     return [{"changes": r["changes"], "runs": results[i * n:(i + 1) * n]} for i, r in enumerate(rows)]
 
 
-def format_row(row: dict) -> str:
+def format_row(row: dict, label: str | None = None) -> str:
     """'KEY=V ...: ok 1.86 m/s 1/5 | fell 5.3 s (0.70 m/s) | ...'; k/5: the Section 3.1 features
-    that each of a walk's last three right strides has (features_met)."""
-    what = " ".join(f"{k}={v:g}" for k, v in row["changes"].items()) or "(scenario as it is)"
+    that each of a walk's last three right strides has (features_met). label replaces the list of
+    changes (a random draw changes every [free] value; they are in the JSON)."""
+    what = label or " ".join(f"{k}={v:g}" for k, v in row["changes"].items()) or "(scenario as it is)"
     runs = []
     for s in row["runs"]:
         v = s["mean_speed_mps"]
         speed = "n/a" if v is None else f"{v:.2f} m/s"
         met = features_met(s)
+        rms = s["limit_cycle_rms_deg"]
         runs.append(f"fell {s['fall_time_s']:.1f} s ({speed})" if s["fell"]
-                    else f"ok {speed} {'-' if met is None else met}/{len(gf.FEATURES)}")
+                    else f"ok {speed} {'-' if met is None else met}/{len(gf.FEATURES)}"
+                         + ("" if label is None or rms is None else f" rms {rms:.1f} deg"))
     return f"{what}: " + " | ".join(runs)
 
 
-def write_json(path, scenario: str, duration: float, start_perturbation: float, grid: bool, rows: list[dict]) -> None:
-    path.write_text(json.dumps({"scenario": scenario, "duration_s": duration, "start_perturbation_rad": start_perturbation,
-                                "grid": grid, "rows": rows}, indent=2))
+def draws_summary(rows: list[dict], rms_max: float = 2.0) -> list[str]:
+    """What the random draws (rows[1:]; rows[0] is the scenario unchanged) did, counted over
+    draws: how many walk from every start, how many of those repeat their strides (every start's
+    limit_cycle_rms_deg < rms_max, deg), and, for each Section 3.1 feature, how many of those
+    have it in every measured stride from every start."""
+    draws = rows[1:]
+    up = [r for r in draws if all(not s["fell"] for s in r["runs"])]
+    steady = [r for r in up if all(s["limit_cycle_rms_deg"] is not None and s["limit_cycle_rms_deg"] < rms_max
+                                   for s in r["runs"])]
+
+    def has(r, feature):
+        return all(s["gait_features"] and s["gait_features"]["fraction_of_strides_with"][feature] == 1.0
+                   for s in r["runs"])
+    lines = [f"{len(draws)} draws: {len(up)} walk from every start, {len(steady)} of them with strides repeating "
+             f"to < {rms_max:g} deg"]
+    lines += [f"  {f}: {sum(has(r, f) for r in up)} of the walks, {sum(has(r, f) for r in steady)} of the repeating"
+              for f in gf.FEATURES]
+    return lines
+
+
+def write_json(path, scenario: str, duration: float, start_perturbation: float, grid: bool, rows: list[dict],
+               random: dict | None = None) -> None:
+    """Every row as JSON; random: the draws' n, sigma, seed and free-table file, when they are random."""
+    out = {"scenario": scenario, "duration_s": duration, "start_perturbation_rad": start_perturbation, "grid": grid}
+    if random is not None:
+        out["random"] = random
+    path.write_text(json.dumps({**out, "rows": rows}, indent=2))
 
 
 def progress(line: str) -> None:

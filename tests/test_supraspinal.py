@@ -132,3 +132,55 @@ def test_x_com_hat_reads_the_chosen_ankle_angle_T_spr_later(params, reading):
     _, parts = s.descending(n - 1, 1)
     ankle = theta[0, 0] + (phi_foot if reading == "shank" else 0.0)
     assert parts["x_com_hat"][0, 0] == pytest.approx(p.cerebrocerebellum.p @ [ankle, theta[0, 1], theta[0, 2]])
+
+
+def test_the_stance_leg_channel_C21_integrates_eq22_and_steps_with_the_jump(params):
+    """Choice C21, "stance_leg": between switches the one channel is Eq. 22 integrated exactly on the
+    read leg's y (here held, so x_cb relaxes to i_a (u_ref - y) / i_r); where the leg read changes, x_cb
+    moves at once by -f times the jump in y (the step response of -s f y)."""
+    from scbw_supraspinal.cerebellum import CerebroCerebellarChannel
+
+    c = params.cerebrocerebellum
+    ch = CerebroCerebellarChannel(params)
+    y = np.tile([0.2, -0.25], (400, 1))                           # m: right leg's estimate, left leg's
+    legs = np.array([0] * 200 + [1] * 200)
+    u = ch.run_stance_leg(y, np.zeros_like(y), legs, 0) / c.g_k   # x_cb before each step
+    decay = np.exp(-c.i_r * params.simulation.dt)
+    steady_right = c.i_a * (c.u_ref - 0.2) / c.i_r
+    assert u[0] == 0.0 and u[199] == pytest.approx(steady_right * (1 - decay ** 199), rel=1e-12)
+    assert u[200] - u[199] == pytest.approx(-c.f * (-0.25 - 0.2) + (1 - decay) * (steady_right - u[199]), rel=1e-9)
+    assert u[200] > 100 * u[199] > 0                              # the jump dwarfs the position term
+    steady_left = c.i_a * (c.u_ref + 0.25) / c.i_r
+    assert u[-1] == pytest.approx(steady_left + (u[200] - steady_left) * decay ** 199, rel=1e-9)
+    # the per-leg channel (the default) fed the same right leg integrates alike, with no jump
+    per_leg = CerebroCerebellarChannel(params).run(y, np.zeros_like(y))[:, 0] / c.g_k
+    np.testing.assert_allclose(u[:200], per_leg[:200], rtol=1e-12)
+
+
+@pytest.mark.parametrize("channels", ["per_leg", "stance_leg"])
+def test_the_stance_leg_channel_switches_when_the_other_foot_is_down_T_Rt_later(params, channels):
+    """Supraspinal with choice C21: right foot down, the left touches down at window 4 (double
+    support). "stance_leg" gives both legs one u_cb, which jumps T_Rt after the touch-down by
+    g_k f (y_right - y_left); "per_leg" gives each leg its own and no jump."""
+    p = params.with_values({"cerebrocerebellum.channels": channels}, origin="test")
+    theta = np.array([[0.2, 0.0, -0.2], [0.0, -0.1, 0.4]])       # Appendix C.1's legs
+    s = Supraspinal(p, theta, np.zeros((2, 3)), 0.0, 0.0, np.array([1.0, 0.0]))
+    n = 30
+    u_cb = []
+    for w in range(10):
+        R = [1.0, 1.0] if w >= 4 else [1.0, 0.0]
+        s.push_body(w * n, np.repeat(theta[None], n, 0), np.zeros((n, 2, 3)), np.zeros(n), np.zeros(n),
+                    np.tile(R, (n, 1)))
+        u_cb.append(s.descending((w + 1) * n, n)[1]["u_cb"])
+    u_cb = np.concatenate(u_cb)
+    c = p.cerebrocerebellum
+    y = theta @ c.p                                              # 0.166, 0.003 m
+    step = np.diff(u_cb[:, 1])
+    switch = 4 * n + int(round(p.delays.T_Rt / p.simulation.dt))   # the step u_cb reads the touch-down at
+    if channels == "per_leg":
+        assert np.abs(step).max() < 1e-3 and not np.allclose(u_cb[:, 0], u_cb[:, 1])
+    else:
+        np.testing.assert_array_equal(u_cb[:, 0], u_cb[:, 1])
+        k = int(np.argmax(np.abs(step)))
+        assert k + 1 == switch - n                               # u_cb[i] is step n + i
+        assert step[k] == pytest.approx(c.g_k * c.f * (y[0] - y[1]), rel=0.02)

@@ -210,6 +210,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "W_foot_placement": vec(9, "", -10.0, 10.0),
         "trailing_gain": num("", 0.0, 1.0),
         "ankle_angle": choice("joint", "shank"),
+        "channels": choice("per_leg", "stance_leg"),
     },
     "vestibulospinal": {
         "k_p": num("", 0.0),

@@ -17,8 +17,20 @@ def integrate_x_cb(x_cb, drive, decay, gain, out):
             x_cb[leg] = decay * x_cb[leg] + gain * drive[k, leg]
 
 
+@njit
+def integrate_x_cb_switched(x_cb, drive, jump, decay, gain, out):
+    """Eq. 22 for one channel whose input switches legs (choice C21, "stance_leg"): at step k,
+    x_cb <- x_cb + jump[k] (the step response of -s f y to a jump in y), out[k] = x_cb, then
+    x_cb <- decay x_cb + gain drive[k]."""
+    for k in range(drive.shape[0]):
+        x_cb[0] += jump[k]
+        out[k] = x_cb[0]
+        x_cb[0] = decay * x_cb[0] + gain * drive[k]
+
+
 class CerebroCerebellarChannel:
-    """One channel per leg; state x_cb (Eq. 22), output u_cb (Eq. 21).
+    """One channel per leg (choice C21, "per_leg"), or one whose input is the stance leg's
+    ("stance_leg"); state x_cb (Eq. 22), output u_cb (Eq. 21).
 
     Eq. 22 is x_cb = (s + i_r)^-1 (i_a (u_ref - y) - s f y) with y = p^T theta_hat, i.e.
     dx_cb/dt = -i_r x_cb + i_a (u_ref - y) - f dy/dt. The input is held over each step and
@@ -40,6 +52,7 @@ class CerebroCerebellarChannel:
         self.decay = math.exp(-self.i_r * dt)
         self.gain = (1.0 - self.decay) / self.i_r if self.i_r > 0 else dt
         self.x_cb = np.zeros(n_legs)          # starts at 0
+        self.x_cb_switched = np.zeros(1)      # the one channel of "stance_leg" (C21), from 0
 
     def run(self, y: np.ndarray, y_dot: np.ndarray):
         """u_cb (n, legs) from y = x_com_hat (n, legs) and its rate; advances x_cb (Eqs. 21-22)."""
@@ -50,6 +63,21 @@ class CerebroCerebellarChannel:
             return self.g_k * x_cb
         x_cb_dot = -self.i_r * x_cb + drive
         return self.g_k * x_cb + self.g_b * x_cb_dot         # Eq. 21
+
+    def run_stance_leg(self, y: np.ndarray, y_dot: np.ndarray, leg: np.ndarray, leg_before: int) -> np.ndarray:
+        """Choice C21, "stance_leg": u_cb (n,) of one channel whose input is y[k, leg[k]] (Eq. 19
+        of the stance leg; y, y_dot (n, legs), leg (n,) ints); leg_before is the leg read at the step
+        before. Where the leg read changes, y jumps by y[k, new] - y[k, old] and Eq. 22's -s f y
+        moves x_cb by -f times that jump at once; between switches Eqs. 21-22 as in run()."""
+        k = np.arange(y.shape[0])
+        previous = np.concatenate([[leg_before], leg[:-1]])
+        jump = np.where(leg != previous, -self.f * (y[k, leg] - y[k, previous]), 0.0)
+        drive = self.i_a * (self.u_ref - y[k, leg]) - self.f * y_dot[k, leg]
+        x_cb = np.empty_like(drive)
+        integrate_x_cb_switched(self.x_cb_switched, drive, jump, self.decay, self.gain, x_cb)   # Eq. 22
+        if self.g_b == 0.0:
+            return self.g_k * x_cb
+        return self.g_k * x_cb + self.g_b * (-self.i_r * x_cb + drive)                         # Eq. 21
 
     def descending(self, u_cb: np.ndarray, R_t: np.ndarray, stance: np.ndarray | None = None) -> np.ndarray:
         """u_d = R_t W_C u_cb (Eq. 23), times output_scale (choice C19): (n, legs, 9).

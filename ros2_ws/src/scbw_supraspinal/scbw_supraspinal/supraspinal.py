@@ -33,6 +33,8 @@ class Supraspinal:
         self.cb_trailing_gain = params.cerebrocerebellum.trailing_gain          # choice C26
         self.touchdown = np.zeros(2)            # step at which each leg's (delayed) R_t last rose
         self.R_prev = np.ravel(np.asarray(R_t0, dtype=float)).copy()
+        self.one_channel = params.cerebrocerebellum.channels == "stance_leg"     # choice C21
+        self.cb_leg = 1 if self.R_prev[0] <= 0.0 < self.R_prev[1] else 0       # the leg it reads: the one down
 
     def push_body(self, step0: int, theta, theta_dot, theta_tr, theta_tr_dot, R_t) -> None:
         n = theta.shape[0]
@@ -61,12 +63,23 @@ class Supraspinal:
         # theta_hat and its rate, [right, left] x [ankle, knee, hip]: rows 0-1 angles, 2-3 rates
         theta_hat = self.theta_spr.read(step0, n).reshape(n, 4, 3)
         y = x_com_hat(self.cb.p, theta_hat)                                   # Eq. 19, (n, 4)
-        u_cb = self.cb.run(y[:, :2], y[:, 2:])                                # Eqs. 21-22
         tc = self.trunk_contact.read(step0, n)
         R_t = tc[:, 2:]
         # the leading-leg gate keeps state across steps, so it is computed once and shared
-        need = self.cb_trailing_gain != 1.0 or self.ves_legs == "leading"
+        need = self.cb_trailing_gain != 1.0 or self.ves_legs == "leading" or self.one_channel
         leading = self.leading_leg_gate(step0, R_t) if need else None
+        if self.one_channel:        # choice C21 "stance_leg": the leg down (in double support, down last) is read
+            legs = np.empty(n, dtype=np.int64)
+            current = self.cb_leg
+            for k in range(n):
+                if leading[k].any():
+                    current = int(leading[k, 1] > 0.0)
+                legs[k] = current
+            u_one = self.cb.run_stance_leg(y[:, :2], y[:, 2:], legs, self.cb_leg)      # Eqs. 21-22
+            self.cb_leg = current
+            u_cb = np.column_stack([u_one, u_one])                            # Eq. 23 gates it per leg
+        else:
+            u_cb = self.cb.run(y[:, :2], y[:, 2:])                            # Eqs. 21-22, one channel per leg
         # choice C26: in double support the trailing leg's u_d is scaled by trailing_gain (1: R_t literally)
         cb_gate = R_t if leading is None else leading + self.cb_trailing_gain * (R_t - leading)
         u_d = self.cb.descending(u_cb, R_t, cb_gate)                          # Eq. 23

@@ -93,12 +93,13 @@ TABLE = ('name = "tune_table"\n[free]\n"muscles.Theta_eq[1]" = [-0.4, 0.0]\n'
 
 
 def test_random_draws_move_every_free_value_at_once_within_its_range(normal_walking):
-    """random_settings: each draw sets every [free] value, to x + sigma (hi - lo) z clipped to [lo, hi];
+    """random_settings: each draw sets every [free] value, moved by sigma z in scbw tune's coordinates
+    (a range in [0, 1], in log scale where it spans a factor of 20 or more) and clipped to its range;
     the same seed gives the same draws, another seed others; a scenario without a table is refused."""
     free = {"muscles.Theta_eq[1]": (-0.4, 0.0), "cerebrocerebellum.output_scale": (1.0, 100.0)}
     p = dataclasses.replace(normal_walking, free=free)
-    theta0 = p.values["muscles"]["Theta_eq"][1]              # -0.168 rad in [-0.4, 0]
-    scale0 = p.values["cerebrocerebellum"]["output_scale"]     # 10.68 in [1, 100]
+    theta0 = p.values["muscles"]["Theta_eq"][1]              # -0.168 rad in [-0.4, 0]: linear
+    scale0 = p.values["cerebrocerebellum"]["output_scale"]     # 10.68 in [1, 100]: log scale
     draws = random_settings(p, 400, 0.2, 7)
     assert len(draws) == 400 and all(set(d) == set(free) for d in draws)
     for k, (lo, hi) in free.items():
@@ -108,9 +109,10 @@ def test_random_draws_move_every_free_value_at_once_within_its_range(normal_walk
     theta = np.array([d["muscles.Theta_eq[1]"] for d in draws])
     assert np.std(theta - theta0) / 0.4 == pytest.approx(0.2, rel=0.15)
     assert abs(np.mean(theta) - theta0) < 0.02
-    # output_scale's lower bound lies 0.49 spreads below it: P(z < -0.49) = 0.31 of the draws are clipped to it
-    scale = np.array([d["cerebrocerebellum.output_scale"] for d in draws])
-    assert np.mean(scale == 1.0) == pytest.approx(0.31, abs=0.07) and scale.max() > scale0 + 19.8
+    # output_scale's spread by sigma of its log range (a factor 100^0.2 = 2.5), about the value it has
+    scale = np.log(np.array([d["cerebrocerebellum.output_scale"] for d in draws])) / np.log(100.0)
+    assert np.std(scale) == pytest.approx(0.2, rel=0.15)
+    assert abs(np.median(scale) - np.log(scale0) / np.log(100.0)) < 0.03
     assert random_settings(p, 3, 0.2, 7) == draws[:3] and random_settings(p, 3, 0.2, 8) != draws[:3]
     with pytest.raises(ParamError, match="no \\[free\\] table.*--free-table"):
         random_settings(normal_walking, 3, 0.2, 7)

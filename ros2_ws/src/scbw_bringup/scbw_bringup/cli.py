@@ -215,9 +215,11 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--offsets", default="0.05,0.1", help="with --free (default 0.05,0.1)")
     sw.add_argument("--random", type=positive_int, metavar="N",
                     help="instead: N draws, each moving every value of the [free] table at once by a normal draw of "
-                         "--sigma times its range, clipped to the range (a neighbourhood, not one axis at a time)")
-    sw.add_argument("--sigma", type=unit_fraction, help="with --random: the draws' spread as a fraction of each [free] "
-                                                        "range, as scbw tune's --sigma (default 0.05)")
+                         "--sigma in scbw tune's coordinates, clipped to its range (a neighbourhood, not one axis at "
+                         "a time)")
+    sw.add_argument("--sigma", type=unit_fraction, help="with --random: the draws' spread in scbw tune's coordinates "
+                                                        "(each range as [0, 1], log-scaled where it spans a factor of "
+                                                        "20 or more), as its --sigma (default 0.05)")
     sw.add_argument("--seed", type=positive_int, help="with --random: the draws' seed (default 1)")
     sw.add_argument("--free-table", type=Path, metavar="FILE",
                     help="with --free or --random: use this scenario file's [free] table (keys and ranges) "

@@ -35,7 +35,7 @@ from scbw_body.kinematics import PlanarKinematics, leg_angles
 from . import gait_features as gf
 from .headless import Simulation
 from .run import summary_of
-from .tune import _current, perturbed_starts
+from .tune import _current, perturbed_starts, unit_coordinates
 
 SUMMARY_KEYS = ("fell", "fall_time_s", "distance_m", "mean_speed_mps", "stride_period_s", "limit_cycle_rms_deg",
                 "strikes_alternate")
@@ -84,21 +84,21 @@ def free_specs(params: Params, factors: list[float], offsets: list[float]) -> li
 
 def random_settings(params: Params, n: int, sigma: float, seed: int) -> list[dict]:
     """`scbw sweep --random N`: N settings, each moving every value of the scenario's [free] table at
-    once to x + sigma (hi - lo) z, z drawn from N(0, 1), clipped to [lo, hi]: sigma is in the units of
-    `scbw tune --sigma` (each range scaled to [0, 1]). The draws depend on seed alone; the scenario
-    unchanged is not among them (sweep puts it first)."""
+    once by sigma z in the search coordinates of `scbw tune` (tune.unit_coordinates: each range
+    mapped to [0, 1], in log scale where it spans a factor of 20 or more), z drawn from N(0, 1) and
+    the coordinate clipped to [0, 1]: sigma is in the units of `scbw tune --sigma`. The draws depend
+    on seed alone; the scenario unchanged is not among them (sweep puts it first)."""
     if not params.free:
         raise ParamError(f"sweep --random: {params.scenario_name} has no [free] table (give one with --free-table)")
     for key in params.free:
         if "[*]" in key:
             raise ParamError(f"sweep --random: '{key}': a tied vector has no one value to move")
     keys = list(params.free)
-    lo, hi = (np.array([params.free[k][i] for k in keys]) for i in (0, 1))
-    x0 = np.array([_current(params, k) for k in keys])
+    to_x, z0 = unit_coordinates(params)
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
-        x = np.clip(x0 + sigma * (hi - lo) * rng.standard_normal(len(keys)), lo, hi)
+        x = to_x(np.clip(z0 + sigma * rng.standard_normal(len(keys)), 0.0, 1.0))
         out.append({k: float(v) for k, v in zip(keys, x)})
     return out
 

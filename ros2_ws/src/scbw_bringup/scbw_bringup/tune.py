@@ -427,16 +427,7 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
     names = list(params.free)
     if not names:
         raise ValueError("the scenario has no [free] parameters to tune")
-    lo = np.array([params.free[n][0] for n in names])
-    hi = np.array([params.free[n][1] for n in names])
-    log_scale = np.array([lo_ > 0 and hi_ / lo_ >= 20.0 for lo_, hi_ in zip(lo, hi)])   # wide ranges: log scale
-    # the log-scale formulas see only the log-scale entries' values (no warnings from the others)
-    lo_log, ratio = np.where(log_scale, lo, 1.0), np.where(log_scale, hi / np.where(log_scale, lo, 1.0), np.e)
-    to_x = lambda z: np.where(log_scale, lo_log * ratio ** np.asarray(z), lo + np.asarray(z) * (hi - lo))
-    x0 = np.array([_current(params, n) for n in names])
-    x0_log = np.where(log_scale, np.clip(x0, lo, hi), 1.0)
-    z0 = np.where(log_scale, np.log(x0_log / lo_log) / np.log(ratio), (x0 - lo) / (hi - lo))
-    z0 = np.clip(z0, 0.0, 1.0)
+    to_x, z0 = unit_coordinates(params)
     es = cma.CMAEvolutionStrategy(z0.tolist(), sigma0, {"bounds": [0.0, 1.0], "popsize": popsize,
                                                         "seed": seed, "verbose": -9})
     best = {"cost": math.inf}
@@ -464,6 +455,30 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
     best["history"] = history
     out.write_text(json.dumps(best, indent=2))
     return best
+
+
+LOG_SCALE_RATIO = 20.0     # a [free] range from lo > 0 to hi >= this x lo is searched in log scale
+
+
+def unit_coordinates(params: Params):
+    """The search's coordinates of the scenario's [free] values (in table order), each mapped to
+    [0, 1]: linearly, or in log scale when its range runs from lo > 0 to hi >= LOG_SCALE_RATIO lo
+    (an activation length in [0.02, 1.2] m, a gain in [0.1, 100]), so that a step of sigma moves a
+    small value by as large a fraction as a large one. Returns (to_x, z0): the map from coordinates
+    z (array) to values, and the scenario's own values' coordinates, clipped to [0, 1]."""
+    names = list(params.free)
+    lo = np.array([params.free[n][0] for n in names])
+    hi = np.array([params.free[n][1] for n in names])
+    log_scale = np.array([lo_ > 0 and hi_ / lo_ >= LOG_SCALE_RATIO for lo_, hi_ in zip(lo, hi)])
+    # the log-scale formulas see only the log-scale entries' values (no warnings from the others)
+    lo_log, ratio = np.where(log_scale, lo, 1.0), np.where(log_scale, hi / np.where(log_scale, lo, 1.0), np.e)
+
+    def to_x(z):
+        return np.where(log_scale, lo_log * ratio ** np.asarray(z), lo + np.asarray(z) * (hi - lo))
+    x0 = np.array([_current(params, n) for n in names])
+    x0_log = np.where(log_scale, np.clip(x0, lo, hi), 1.0)
+    z0 = np.where(log_scale, np.log(x0_log / lo_log) / np.log(ratio), (x0 - lo) / (hi - lo))
+    return to_x, np.clip(z0, 0.0, 1.0)
 
 
 def _current(params: Params, path: str) -> float:

@@ -369,14 +369,14 @@ def cmd_sweep(args) -> int:
         params = dataclasses.replace(params, free=dict(table))
     if args.free:
         specs += free_specs(params, factors, offsets)
-    random = None
+    random, draws = None, None
     if args.random is not None:
         random = {"n": args.random, "sigma": 0.05 if args.sigma is None else args.sigma,
                   "seed": 1 if args.seed is None else args.seed,
                   "free_table": str(args.free_table) if args.free_table is not None else None}
         draws = random_settings(params, random["n"], random["sigma"], random["seed"])
     rows = sweep(params, specs, args.duration, args.start_perturbation, args.grid, args.workers, log=progress,
-                 draws=None if random is None else draws)
+                 draws=draws)
     print(f"{params.scenario_name}: {args.duration:g} s from {len(rows[0]['runs'])} start(s)")
     for k, row in enumerate(rows):
         print("  " + format_row(row, None if random is None else (f"draw {k}" if k else "(scenario as it is)")))

@@ -72,14 +72,22 @@ TUNE_TERM_WEIGHTS = (
 )
 
 
-def positive_seconds(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got '{text}'") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, got '{text}'")
-    return v
+def finite_number(expectation: str, ok):
+    """An argparse type: a finite float for which ok(v) holds, else "expected EXPECTATION, got 'TEXT'"."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expectation}, got '{text}'") from None
+        if not math.isfinite(v) or not ok(v):
+            raise argparse.ArgumentTypeError(f"expected {expectation}, got '{text}'")
+        return v
+    return parse
+
+
+positive_seconds = finite_number("a number of seconds > 0", lambda v: v > 0)
+unit_fraction = finite_number("a number in (0, 1]", lambda v: 0 < v <= 1)
+non_negative_float = finite_number("a number >= 0", lambda v: v >= 0)
 
 
 def positive_int(text: str) -> int:
@@ -89,26 +97,6 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number > 0, got '{text}'") from None
     if v <= 0:
         raise argparse.ArgumentTypeError(f"expected a whole number > 0, got '{text}'")
-    return v
-
-
-def unit_fraction(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got '{text}'") from None
-    if not math.isfinite(v) or not 0 < v <= 1:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got '{text}'")
-    return v
-
-
-def non_negative_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got '{text}'") from None
-    if not math.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got '{text}'")
     return v
 
 

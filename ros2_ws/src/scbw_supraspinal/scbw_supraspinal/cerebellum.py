@@ -59,10 +59,13 @@ class CerebroCerebellarChannel:
         drive = self.i_a * (self.u_ref - y) - self.f * y_dot
         x_cb = np.empty_like(drive)
         integrate_x_cb(self.x_cb, drive, self.decay, self.gain, x_cb)          # Eq. 22
+        return self.output(x_cb, drive)
+
+    def output(self, x_cb: np.ndarray, drive: np.ndarray) -> np.ndarray:
+        """u_cb = g_k x_cb + g_b dx_cb/dt (Eq. 21), dx_cb/dt = -i_r x_cb + drive (Eq. 22)."""
         if self.g_b == 0.0:                                  # Eq. 21 with g_b = 0 (Appendix C.1)
             return self.g_k * x_cb
-        x_cb_dot = -self.i_r * x_cb + drive
-        return self.g_k * x_cb + self.g_b * x_cb_dot         # Eq. 21
+        return self.g_k * x_cb + self.g_b * (-self.i_r * x_cb + drive)
 
     def run_stance_leg(self, y: np.ndarray, y_dot: np.ndarray, leg: np.ndarray, leg_before: int) -> np.ndarray:
         """Choice C21, "stance_leg": u_cb (n,) of one channel whose input is y[k, leg[k]] (Eq. 19
@@ -75,9 +78,7 @@ class CerebroCerebellarChannel:
         drive = self.i_a * (self.u_ref - y[k, leg]) - self.f * y_dot[k, leg]
         x_cb = np.empty_like(drive)
         integrate_x_cb_switched(self.x_cb_switched, drive, jump, self.decay, self.gain, x_cb)   # Eq. 22
-        if self.g_b == 0.0:
-            return self.g_k * x_cb
-        return self.g_k * x_cb + self.g_b * (-self.i_r * x_cb + drive)                         # Eq. 21
+        return self.output(x_cb, drive)
 
     def descending(self, u_cb: np.ndarray, R_t: np.ndarray, stance: np.ndarray | None = None) -> np.ndarray:
         """u_d = R_t W_C u_cb (Eq. 23), times output_scale (choice C19): (n, legs, 9).

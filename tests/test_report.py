@@ -13,7 +13,10 @@ import pytest
 from conftest import ROOT
 
 from scbw_bringup.graph_io import open_channels
-from scbw_bringup.report import normative_joint, report
+from scbw_bringup.reading import muscle_run, read_messages
+from scbw_bringup.report import com_channel, load_run, normative_joint, report
+from scbw_bringup.run import run_headless
+from scbw_core.params import load_scenario
 from scbw_core import messages as M
 from scbw_core.recording import McapRecorder
 
@@ -109,6 +112,28 @@ def test_metrics_of_a_gait_with_known_answers(tmp_path, params):
     assert all(f'src="{f}"' in html for f in m["figures"]) and "synthetic" in html
     assert "Section 3.1 gait features" in html and "braking_then_propulsion" in html
     assert "mean propulsion_onset_stance" in html
+    # a recording without /scbw/initial_state has no history for the delay lines: no COM channel, said so
+    assert m["com_channel"] is None and "com_channel.png" not in m["figures"] and "no /scbw/initial_state" in html
+
+
+def test_the_com_channel_is_recomputed_from_a_recording_to_the_bit(tmp_path):
+    """`scbw report` replays the model's own supraspinal system on the recorded body states: its
+    u_desc is the recorded /scbw/u_desc exactly, and its measures show the default's COM channel as
+    docs/MODEL.md (Findings: the knee in its lock) describes it."""
+    path = tmp_path / "walk.mcap"
+    run_headless(load_scenario("normal_walking"), 4.0, progress=False, out=path)
+    cb = com_channel(load_run(path))
+    messages, _, _ = read_messages(path)
+    recorded = muscle_run(messages, "/scbw/u_desc")
+    assert cb["u_desc"].shape == recorded.shape == (8000, 2, 9) and np.array_equal(cb["u_desc"], recorded)
+    m = report(path, tmp_path / "rep")
+    assert "com_channel.png" in m["figures"] and (tmp_path / "rep" / "com_channel.png").stat().st_size > 1000
+    c = m["com_channel"]
+    # over stance Eq. 22's rate term is 5 to 50 times its position term, and W_C turns it into VA's drive
+    # (excited on average) and TA's (inhibited) in stance
+    assert c["rate_over_position"] > 5.0
+    assert c["stance_u_d_VA_mean"] > 0.0 > c["stance_u_d_TA_mean"]
+    assert "rate_over_position" in (tmp_path / "rep" / "index.html").read_text()
 
 
 def test_shifted_joint_curves_lower_the_correlation_and_compare_measures_the_difference(tmp_path, params):

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from scbw_body.kinematics import leg_angles
+from scbw_core import messages as M
 from scbw_core.params import PROJECT_ROOT, ParamError, load_params
 
 from . import gait
@@ -59,6 +60,7 @@ class Run:
     scenario: str
     truncated: bool
     topics: dict = field(default_factory=dict)
+    initial: dict | None = None      # /scbw/initial_state (messages.body_arrays), the delay lines' history
 
     @property
     def weight(self) -> float:
@@ -102,10 +104,13 @@ def load_run(path: str | Path) -> Run:
         s = np.concatenate([w["samples"] for w in ws])
         u_PG = np.stack([np.stack([s[leg][f"u{i}"] for i in range(1, 6)], axis=1) for leg in ("right", "left")], axis=1)
         u_p = np.stack([s[leg]["voluntary"] for leg in ("right", "left")], axis=1)
+    initial = None
+    if "/scbw/initial_state" in topics:
+        initial = M.body_arrays(windows(messages, "/scbw/initial_state")[0]["samples"])
     n = len(b["q"])
     trim = lambda a: None if a is None else a[:n]
     return Run(path, b["dt"], b["step"] * b["dt"], b["q"], b["qd"], b["grf_x"], b["grf_y"], b["R_t"], trim(act),
-               trim(u_PG), trim(u_p), params, scenario, truncated, topics)
+               trim(u_PG), trim(u_p), params, scenario, truncated, topics, initial)
 
 
 def params_of(metadata: dict):
@@ -330,6 +335,54 @@ def section_3_1_features(run: Run, theta: np.ndarray, last: int) -> dict | None:
                                PlanarKinematics(from_params(run.params)), run.q, run.qd)
 
 
+def com_channel(run: Run) -> dict | None:
+    """The cerebro-cerebellar COM channel's signals over a recording (Eqs. 19-23), recomputed by the
+    model's own scbw_supraspinal.Supraspinal from the recorded body states, window by window as the
+    supraspinal node computes them (so u_desc is the recorded /scbw/u_desc, to the bit): x_com_hat
+    and x_com_hat_rate (Eq. 19 of the delayed joint angles and rates, m and m/s), Eq. 22's
+    position term i_a (u_ref - x_com_hat) and rate term -f d(x_com_hat)/dt
+    (CerebroCerebellarChannel.drive_terms), u_cb (Eq. 21), each (n, 2) [right, left]; u_d (Eq. 23)
+    and u_desc = u_d + u_ves (Eq. 25 before T_sp), (n, 2, 9). With choice C21's "stance_leg" the
+    two terms are still each leg's own, which the one channel reads in turn. None for a recording
+    without /scbw/initial_state, the history the delay lines start with."""
+    from scbw_core.delay_line import window_steps
+    from scbw_supraspinal.supraspinal import Supraspinal
+
+    if run.initial is None:
+        return None
+    s0, N, n = run.initial, window_steps(run.params), len(run.q)
+    supra = Supraspinal(run.params, s0["theta"][0], s0["theta_dot"][0], s0["theta_tr"][0], s0["theta_tr_dot"][0],
+                        s0["R_t"][0])
+    theta, theta_dot = leg_angles(run.q), leg_angles(run.qd)
+    parts = []
+    for k0 in range(0, n, N):
+        k1 = min(n, k0 + N)
+        u_desc, part = supra.descending(k0, k1 - k0)
+        part["u_desc"] = u_desc
+        parts.append(part)
+        supra.push_body(k0, theta[k0:k1], theta_dot[k0:k1], run.q[k0:k1, 2], run.qd[k0:k1, 2], run.R_t[k0:k1])
+    out = {k: np.concatenate([p[k] for p in parts]) for k in ("x_com_hat", "x_com_hat_rate", "u_cb", "u_d", "u_desc")}
+    out["position_term"], out["rate_term"] = supra.cb.drive_terms(out["x_com_hat"], out["x_com_hat_rate"])
+    return out
+
+
+def com_channel_metrics(run: Run, cb: dict | None, cyc) -> dict | None:
+    """Over the stance (heel strike to toe-off) of the right strides cyc: the RMS of Eq. 22's position
+    and rate terms of the right leg (m/s, with i_a in 1/s), their ratio, and the mean u_d of the right
+    leg's VA and TA (Eq. 23 before T_sp; docs/MODEL.md, Findings: the knee in its lock, "Where the press
+    comes from"). None without the channel's signals or a complete stride."""
+    if cb is None or not cyc:
+        return None
+    stance = np.concatenate([np.arange(a, o) for a, o, _ in cyc])
+    rms = lambda x: float(np.sqrt(np.mean(x[stance, 0] ** 2)))
+    position, rate = rms(cb["position_term"]), rms(cb["rate_term"])
+    va, ta = MUSCLES.index("VA"), MUSCLES.index("TA")
+    return {"stance_position_term_rms": position, "stance_rate_term_rms": rate,
+            "rate_over_position": rate / position if position > 0 else None,
+            "stance_u_d_VA_mean": float(cb["u_d"][stance, 0, va].mean()),
+            "stance_u_d_TA_mean": float(cb["u_d"][stance, 0, ta].mean())}
+
+
 def compare_metrics(a: Run, b: Run) -> dict:
     """Per-joint RMS difference (deg) between the two runs' mean right-leg cycles."""
     ca, cb = strides(events(a), 0)[-5:], strides(events(b), 0)[-5:]
@@ -530,6 +583,37 @@ def fig_pulses(run: Run, cyc, out: Path) -> Path | None:
     return _save(fig, out / "pulses.png")
 
 
+def fig_com_channel(run: Run, cb: dict | None, cyc, out: Path) -> Path | None:
+    """The COM channel over the right stride (mean of cyc): the estimate x_com_hat beside u_ref
+    (Eq. 19), the two inputs of Eq. 22, and the u_d that Eq. 23 sends to VA and TA."""
+    if cb is None or not cyc:
+        return None
+    plt = _plt()
+    pct = np.linspace(0, 100, 101)
+    mean = lambda sig: np.mean([normalised(sig, a, c, pct) for a, _, c in cyc], axis=0)
+    toe_off = 100.0 * float(np.mean([(o - a) / (c - a) for a, o, c in cyc]))
+    c = run.params.cerebrocerebellum
+    fig, axs = plt.subplots(1, 3, figsize=(13, 3.6))
+    axs[0].plot(pct, mean(cb["x_com_hat"][:, 0]), color="tab:red", lw=2, label="x_com_hat (right leg)")
+    axs[0].axhline(c.u_ref, color="0.4", ls="--", lw=1, label="u_ref")
+    axs[0].set_ylabel("m")
+    axs[0].set_title("COM estimate (Eq. 19, delayed)")
+    axs[1].plot(pct, mean(cb["position_term"][:, 0]), color="tab:blue", lw=2, label="i_a (u_ref - x_com_hat)")
+    axs[1].plot(pct, mean(cb["rate_term"][:, 0]), color="tab:red", lw=2, label="-f d(x_com_hat)/dt")
+    axs[1].set_ylabel("drive of Eq. 22 (m/s)")
+    axs[1].set_title("Eq. 22's position and rate terms")
+    for muscle, colour in (("VA", "tab:green"), ("TA", "tab:purple")):
+        axs[2].plot(pct, mean(cb["u_d"][:, 0, MUSCLES.index(muscle)]), color=colour, lw=2, label=f"u_d to {muscle}")
+    axs[2].set_title("Eq. 23's command (before T_sp)")
+    for ax in axs:
+        ax.axvline(toe_off, color="k", lw=0.8, ls=":")
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xlabel("gait cycle (%), right leg; dotted: toe-off")
+        ax.legend(fontsize=7)
+    fig.suptitle("The cerebro-cerebellar COM channel over the right stride (Eqs. 19-23)")
+    return _save(fig, out / "com_channel.png")
+
+
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -550,9 +634,11 @@ def report(path, out_dir, other_path=None, speed: str | None = None, log=None) -
         m["compare"] = compare_metrics(run, other)
     cyc = strides(events(run), 0)[-5:]
     spd = m["normative_speed_class"]
+    cb = com_channel(run)
+    m["com_channel"] = com_channel_metrics(run, cb, cyc)
     figs = [fig_stick(run, cyc, out_dir, other), fig_phase_planes(run, out_dir),
             fig_joint_angles(run, cyc, spd, out_dir, other), fig_activations(run, cyc, spd, out_dir),
-            fig_grf(run, cyc, spd, out_dir), fig_pulses(run, cyc, out_dir)]
+            fig_grf(run, cyc, spd, out_dir), fig_pulses(run, cyc, out_dir), fig_com_channel(run, cb, cyc, out_dir)]
     figs = [f for f in figs if f is not None]
     m["figures"] = [f.name for f in figs]
     m["report_seconds"] = time.perf_counter() - t0
@@ -578,6 +664,9 @@ def write_index(out_dir: Path, run: Run, m: dict, figs) -> None:
         feats += (f"<tr><td>heel velocity at strike, m/s (horizontal, vertical)</td>"
                   f"<td>{', '.join(fmt(x) for x in gf['heel_strike_velocity_mps'])}</td></tr>")
         feats += "".join(f"<tr><td>mean {html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in gf["means"].items())
+    com = "".join(f"<tr><td>{html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in (m.get("com_channel") or {}).items())
+    com_missing = ("Not recomputed: the recording has no /scbw/initial_state, the history the delay lines start with."
+                   if run.initial is None else "No complete right stride.")
     params = html.escape(json.dumps(run.params.as_dict(), indent=1))
     imgs = "".join(f'<figure><img src="{f.name}" alt="{f.stem}"><figcaption>{f.stem}</figcaption></figure>'
                    for f in figs)
@@ -597,6 +686,8 @@ Normative data: Schwartz et al. (2008), speed class {html.escape(m['normative_sp
 <h2>Ground reaction force (body weights)</h2><table>{grf}</table>
 <h2>Section 3.1 gait features (fraction of the last right strides that have each, as tests/test_gait.py asserts them)</h2>
 <table>{feats}</table>
+<h2>Cerebro-cerebellar COM channel (right leg's stance, Eqs. 19-23 recomputed from the recorded body states)</h2>
+{f"<table>{com}</table>" if com else f"<p>{com_missing}</p>"}
 <h2>Figures</h2>{imgs}
 <h2>Parameters</h2><pre>{params}</pre>
 </body></html>

@@ -54,9 +54,15 @@ class CerebroCerebellarChannel:
         self.x_cb = np.zeros(n_legs)          # starts at 0
         self.x_cb_switched = np.zeros(1)      # the one channel of "stance_leg" (C21), from 0
 
+    def drive_terms(self, y: np.ndarray, y_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 22's two inputs to its filter (s + i_r)^-1, from y = x_com_hat (m) and its rate
+        (m/s): the position term i_a (u_ref - y) and the rate term -f dy/dt. Their sum drives x_cb."""
+        return self.i_a * (self.u_ref - y), -self.f * y_dot
+
     def run(self, y: np.ndarray, y_dot: np.ndarray):
         """u_cb (n, legs) from y = x_com_hat (n, legs) and its rate; advances x_cb (Eqs. 21-22)."""
-        drive = self.i_a * (self.u_ref - y) - self.f * y_dot
+        position, rate = self.drive_terms(y, y_dot)
+        drive = position + rate
         x_cb = np.empty_like(drive)
         integrate_x_cb(self.x_cb, drive, self.decay, self.gain, x_cb)          # Eq. 22
         return self.output(x_cb, drive)
@@ -75,7 +81,8 @@ class CerebroCerebellarChannel:
         k = np.arange(y.shape[0])
         previous = np.concatenate([[leg_before], leg[:-1]])
         jump = np.where(leg != previous, -self.f * (y[k, leg] - y[k, previous]), 0.0)
-        drive = self.i_a * (self.u_ref - y[k, leg]) - self.f * y_dot[k, leg]
+        position, rate = self.drive_terms(y[k, leg], y_dot[k, leg])
+        drive = position + rate
         x_cb = np.empty_like(drive)
         integrate_x_cb_switched(self.x_cb_switched, drive, jump, self.decay, self.gain, x_cb)   # Eq. 22
         return self.output(x_cb, drive)

@@ -91,7 +91,8 @@ class Supraspinal:
         else:
             ves_gate = np.ones_like(R_t)
         u_ves = u_ves * ves_gate[:, :, None]                                  # (n, 2, 9)
-        return u_d + u_ves, {"x_com_hat": y[:, :2], "u_cb": u_cb, "u_d": u_d, "u_ves": u_ves}
+        return u_d + u_ves, {"x_com_hat": y[:, :2], "x_com_hat_rate": y[:, 2:], "u_cb": u_cb, "u_d": u_d,
+                             "u_ves": u_ves}
 
 
 def warm_up(params) -> None:

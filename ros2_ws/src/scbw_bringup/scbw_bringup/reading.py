@@ -13,9 +13,9 @@ class RecordingError(ValueError):
     """The file is not a readable SCBW recording; the message says what is wrong."""
 
 
-WINDOW_KINDS = {"/scbw/initial_state": cdr.BODY_STATE, "/scbw/body_state": cdr.BODY_STATE, "/scbw/muscle_state": cdr.MUSCLE_STATE,
-                "/scbw/u_alpha": cdr.MUSCLE_COMMAND, "/scbw/u_desc": cdr.MUSCLE_COMMAND,
-                "/scbw/spinal_state": cdr.SPINAL_STATE}
+WINDOW_KINDS = {"/scbw/initial_state": cdr.BODY_STATE, "/scbw/body_state": cdr.BODY_STATE,
+                "/scbw/muscle_state": cdr.MUSCLE_STATE, "/scbw/u_alpha": cdr.MUSCLE_COMMAND,
+                "/scbw/u_desc": cdr.MUSCLE_COMMAND, "/scbw/spinal_state": cdr.SPINAL_STATE}
 
 
 def read_messages(path: str | Path, topics=None):

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scbw_body.kinematics import leg_angles
+from scbw_body.kinematics import PITCH, leg_angles
 from scbw_core import messages as M
 from scbw_core.params import PROJECT_ROOT, ParamError, load_params
 
@@ -360,13 +360,13 @@ def com_channel(run: Run) -> dict | None:
         u_desc, part = supra.descending(k0, k1 - k0)
         part["u_desc"] = u_desc
         parts.append(part)
-        supra.push_body(k0, theta[k0:k1], theta_dot[k0:k1], run.q[k0:k1, 2], run.qd[k0:k1, 2], run.R_t[k0:k1])
+        supra.push_body(k0, theta[k0:k1], theta_dot[k0:k1], run.q[k0:k1, PITCH], run.qd[k0:k1, PITCH], run.R_t[k0:k1])
     out = {k: np.concatenate([p[k] for p in parts]) for k in ("x_com_hat", "x_com_hat_rate", "u_cb", "u_d", "u_desc")}
     out["position_term"], out["rate_term"] = supra.cb.drive_terms(out["x_com_hat"], out["x_com_hat_rate"])
     return out
 
 
-def com_channel_metrics(run: Run, cb: dict | None, cyc) -> dict | None:
+def com_channel_metrics(cb: dict | None, cyc) -> dict | None:
     """Over the stance (heel strike to toe-off) of the right strides cyc: the RMS of Eq. 22's position
     and rate terms of the right leg (m/s, with i_a in 1/s), their ratio, and the mean u_d of the right
     leg's VA and TA (Eq. 23 before T_sp; docs/MODEL.md, Findings: the knee in its lock, "Where the press
@@ -635,7 +635,7 @@ def report(path, out_dir, other_path=None, speed: str | None = None, log=None) -
     cyc = strides(events(run), 0)[-5:]
     spd = m["normative_speed_class"]
     cb = com_channel(run)
-    m["com_channel"] = com_channel_metrics(run, cb, cyc)
+    m["com_channel"] = com_channel_metrics(cb, cyc)
     figs = [fig_stick(run, cyc, out_dir, other), fig_phase_planes(run, out_dir),
             fig_joint_angles(run, cyc, spd, out_dir, other), fig_activations(run, cyc, spd, out_dir),
             fig_grf(run, cyc, spd, out_dir), fig_pulses(run, cyc, out_dir), fig_com_channel(run, cb, cyc, out_dir)]

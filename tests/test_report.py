@@ -14,7 +14,9 @@ from conftest import ROOT
 
 from scbw_bringup.graph_io import open_channels
 from scbw_bringup.reading import muscle_run, read_messages
-from scbw_bringup.report import com_channel, load_run, normative_joint, report
+from scbw_body.anthropometry import from_params
+from scbw_bringup.report import (com_channel, events, knee_loading, knee_loading_metrics, load_run, normative_joint,
+                                 report, strides)
 from scbw_bringup.run import run_headless
 from scbw_core.params import load_scenario
 from scbw_core import messages as M
@@ -106,7 +108,7 @@ def test_metrics_of_a_gait_with_known_answers(tmp_path, params):
     onset, peak = m["grf_bw"]["normative_propulsion_onset_peak_stance"]       # the human stance: half, then late
     assert 0.45 < onset < 0.6 and 0.8 < peak < 0.95
     for f in ("stick_figure.png", "phase_planes.png", "joint_angles.png", "activations.png", "ground_reaction.png",
-              "pulses.png", "index.html", "metrics.json"):
+              "pulses.png", "knee_loading.png", "index.html", "metrics.json"):
         assert (tmp_path / "rep" / f).stat().st_size > 1000, f
     html = (tmp_path / "rep" / "index.html").read_text()
     assert all(f'src="{f}"' in html for f in m["figures"]) and "synthetic" in html
@@ -114,6 +116,33 @@ def test_metrics_of_a_gait_with_known_answers(tmp_path, params):
     assert "mean propulsion_onset_stance" in html
     # a recording without /scbw/initial_state has no history for the delay lines: no COM channel, said so
     assert m["com_channel"] is None and "com_channel.png" not in m["figures"] and "no /scbw/initial_state" in html
+
+
+def test_the_knee_loading_measures_follow_the_ground_reaction_and_the_foot(tmp_path, params):
+    """A made-up stance on a straight, upright leg with the foot flat: the heel carries 0.6-1.0 BW and
+    the toe 10 N, and the heel's horizontal force brakes at -0.1 BW cos. At the strike the reaction's
+    line, from the centre of pressure along the force, passes the knee where the foot's geometry
+    puts it; the heel's share is its force over the foot's."""
+    zero = {j: np.zeros(51) for j in ("hip", "knee", "ankle")}
+    path = synthetic_recording(tmp_path / "flat.mcap", params, joint_curves=zero)
+    run = load_run(path)
+    cyc = strides(events(run), 0)[-3:]
+    loading = knee_loading(run, cyc)
+    anth = from_params(params)
+    foot, L_sh = anth.foot, anth.shank.length
+    for a, _, _ in cyc:
+        heel, toe, fx = run.grf_y[a, 0], run.grf_y[a, 1], run.grf_x[a, 0] + run.grf_x[a, 1]
+        assert heel > 0.59 * run.weight and toe == 10.0 and fx < -0.09 * run.weight        # the strike (phase 0)
+        x_cop = (heel * foot.heel[0] + toe * foot.toe[0]) / (heel + toe)          # from the ankle, under the knee
+        z_cop = (heel * foot.heel[1] + toe * foot.toe[1]) / (heel + toe)
+        expect = x_cop + fx / (heel + toe) * (L_sh - z_cop)
+        assert loading["grf_ahead_of_knee_m"][a] == pytest.approx(expect, abs=1e-9)
+        assert loading["heel_share"][a] == pytest.approx(heel / (heel + toe), abs=1e-12)
+    m = knee_loading_metrics(run, loading, cyc)
+    assert m["knee_flexion_at_strike_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert m["ankle_dorsiflexion_at_strike_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert 0.97 < m["heel_share_of_first_load"] < 0.99
+    assert np.all(np.isnan(loading["heel_share"][cyc[0][1] + 10:cyc[0][2] - 10]))      # swing: no load
 
 
 def test_the_com_channel_is_recomputed_from_a_recording_to_the_bit(tmp_path):

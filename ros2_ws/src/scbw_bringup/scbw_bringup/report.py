@@ -38,6 +38,9 @@ SPEED_CLASSES = [("VerySlow", 0.0), ("Slow", 0.23), ("Free", 0.35), ("Fast", 0.4
 # EMG envelopes that exist for the model's muscles
 EMG_FOR = {"RF": "Rectus Femoris", "BFL": "Lateral Hamstrings", "BFS": "Lateral Hamstrings",
            "TA": "Anterior Tibialis", "GC": "Medial Gastrocnemius"}
+LOADING_FRACTION = 0.10     # of the stride from heel strike: loading response (normative: to contralateral toe-off, ~10 %)
+FIRST_CONTACT_S = 0.02      # s from heel strike over which the heel's share of the first load is taken
+MIN_LOAD_BW = 0.05          # below this vertical load (body weights) the reaction's line is not drawn: Fx/Fy is noise
 CONVERGED_DEG = 2.0          # a stride "has converged" when it differs from the next by less
 STANDARD_GRAVITY = 9.80665   # m/s^2
 
@@ -383,6 +386,56 @@ def com_channel_metrics(cb: dict | None, cyc) -> dict | None:
             "stance_u_d_TA_mean": float(cb["u_d"][stance, 0, ta].mean())}
 
 
+def knee_loading(run: Run, cyc) -> dict:
+    """How the right stance knee is loaded, per sample of the strides cyc (NaN elsewhere and where the
+    right foot carries under MIN_LOAD_BW): grf_ahead_of_knee_m, how far ahead of the knee joint the line of the
+    right foot's ground reaction passes at the knee's height (m; + in front, so the ground extends the
+    knee, - behind, so it flexes it: the sign of the external knee moment), and heel_share, the heel's
+    part of the foot's vertical reaction (Eq. 29's heel and toe forces; 1 on the heel alone, 0 on the
+    toe alone). docs/MODEL.md, Findings: the knee in its lock, "The ground holds the landing knee too"."""
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics
+
+    kin = PlanarKinematics(from_params(run.params))
+    n = len(run.q)
+    ahead, heel = np.full(n, np.nan), np.full(n, np.nan)
+    for a, _, c in cyc:
+        for k in range(a, c):
+            fy = run.grf_y[k, 0:2]
+            total = float(fy.sum())
+            if total < MIN_LOAD_BW * run.weight:
+                continue
+            knee = kin.joint_positions(run.q[k])[2]                   # the right knee (x, z)
+            pos, _, _ = kin.contact_points(run.q[k], run.qd[k])      # [R heel, R toe, L heel, L toe]
+            x_cop = float(pos[0:2, 0] @ fy) / total
+            z_cop = float(pos[0:2, 1] @ fy) / total
+            fx = float(run.grf_x[k, 0:2].sum())
+            ahead[k] = x_cop + fx / total * (knee[1] - z_cop) - knee[0]
+            heel[k] = float(fy[0]) / total
+    return {"grf_ahead_of_knee_m": ahead, "heel_share": heel}
+
+
+def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
+    """The right knee and foot at heel strike and through loading response, means over the strides cyc
+    (knee_loading's signals): the knee's flexion and the ankle's dorsiflexion at heel strike (clinical
+    degrees), the heel's share of the foot's first load (over FIRST_CONTACT_S after the strike), and
+    where the ground reaction passes the knee over the first LOADING_FRACTION of the stride (m ahead of
+    it). A human heel lands first, the knee 5-11 deg flexed, and the reaction passes behind the knee in
+    loading response, which flexes it. None without a complete stride."""
+    if not cyc:
+        return None
+    clin = run.clinical()
+    first = max(1, int(round(FIRST_CONTACT_S / run.dt)))
+    mean = lambda x: float(np.nanmean(x)) if np.any(np.isfinite(x)) else None
+    return {
+        "knee_flexion_at_strike_deg": float(np.mean([clin[a, 0, 1] for a, _, _ in cyc])),
+        "ankle_dorsiflexion_at_strike_deg": float(np.mean([clin[a, 0, 2] for a, _, _ in cyc])),
+        "heel_share_of_first_load": mean(np.concatenate([loading["heel_share"][a:a + first] for a, _, _ in cyc])),
+        "grf_ahead_of_knee_in_loading_m": mean(np.concatenate(
+            [loading["grf_ahead_of_knee_m"][a:a + max(1, int(LOADING_FRACTION * (c - a)))] for a, _, c in cyc])),
+    }
+
+
 def compare_metrics(a: Run, b: Run) -> dict:
     """Per-joint RMS difference (deg) between the two runs' mean right-leg cycles."""
     ca, cb = strides(events(a), 0)[-5:], strides(events(b), 0)[-5:]
@@ -614,6 +667,37 @@ def fig_com_channel(run: Run, cb: dict | None, cyc, out: Path) -> Path | None:
     return _save(fig, out / "com_channel.png")
 
 
+def fig_knee_loading(run: Run, loading: dict, cyc, out: Path) -> Path | None:
+    """Over the right stride (mean of cyc): where the ground reaction passes the knee, and how the
+    foot's vertical load is shared between heel and toe."""
+    if not cyc:
+        return None
+    plt = _plt()
+    pct = np.linspace(0, 100, 101)
+    def mean(sig):                       # over the strides, where any has a value (NaN in swing)
+        curves = np.array([normalised(sig, a, c, pct) for a, _, c in cyc])
+        out = np.full(len(pct), np.nan)
+        some = np.isfinite(curves).any(axis=0)
+        out[some] = np.nanmean(curves[:, some], axis=0)
+        return out
+    toe_off = 100.0 * float(np.mean([(o - a) / (c - a) for a, o, c in cyc]))
+    fig, axs = plt.subplots(1, 2, figsize=(11, 3.6))
+    axs[0].plot(pct, 100.0 * mean(loading["grf_ahead_of_knee_m"]), color="tab:red", lw=2)
+    axs[0].set_ylabel("cm ahead of the knee")
+    axs[0].set_title("Ground reaction line at the knee's height\n(+ in front: extends the knee)")
+    axs[1].plot(pct, mean(loading["heel_share"]), color="tab:brown", lw=2)
+    axs[1].set_ylim(-0.05, 1.05)
+    axs[1].set_title("Heel's share of the foot's vertical reaction")
+    for ax in axs:
+        ax.axvline(toe_off, color="k", lw=0.8, ls=":")
+        ax.axvspan(0, 100 * LOADING_FRACTION, color="0.9", lw=0)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xlim(0, 70)
+        ax.set_xlabel("gait cycle (%), right leg; grey: loading; dotted: toe-off")
+    fig.suptitle("How the right stance knee is loaded")
+    return _save(fig, out / "knee_loading.png")
+
+
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -636,9 +720,12 @@ def report(path, out_dir, other_path=None, speed: str | None = None, log=None) -
     spd = m["normative_speed_class"]
     cb = com_channel(run)
     m["com_channel"] = com_channel_metrics(cb, cyc)
+    loading = knee_loading(run, cyc)
+    m["knee_loading"] = knee_loading_metrics(run, loading, cyc)
     figs = [fig_stick(run, cyc, out_dir, other), fig_phase_planes(run, out_dir),
             fig_joint_angles(run, cyc, spd, out_dir, other), fig_activations(run, cyc, spd, out_dir),
-            fig_grf(run, cyc, spd, out_dir), fig_pulses(run, cyc, out_dir), fig_com_channel(run, cb, cyc, out_dir)]
+            fig_grf(run, cyc, spd, out_dir), fig_pulses(run, cyc, out_dir), fig_com_channel(run, cb, cyc, out_dir),
+            fig_knee_loading(run, loading, cyc, out_dir)]
     figs = [f for f in figs if f is not None]
     m["figures"] = [f.name for f in figs]
     m["report_seconds"] = time.perf_counter() - t0
@@ -665,6 +752,7 @@ def write_index(out_dir: Path, run: Run, m: dict, figs) -> None:
                   f"<td>{', '.join(fmt(x) for x in gf['heel_strike_velocity_mps'])}</td></tr>")
         feats += "".join(f"<tr><td>mean {html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in gf["means"].items())
     com = "".join(f"<tr><td>{html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in (m.get("com_channel") or {}).items())
+    knee = "".join(f"<tr><td>{html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in (m.get("knee_loading") or {}).items())
     com_missing = ("Not recomputed: the recording has no /scbw/initial_state, the history the delay lines start with."
                    if run.initial is None else "No complete right stride.")
     params = html.escape(json.dumps(run.params.as_dict(), indent=1))
@@ -688,6 +776,8 @@ Normative data: Schwartz et al. (2008), speed class {html.escape(m['normative_sp
 <table>{feats}</table>
 <h2>Cerebro-cerebellar COM channel (right leg's stance, Eqs. 19-23 recomputed from the recorded body states)</h2>
 {f"<table>{com}</table>" if com else f"<p>{com_missing}</p>"}
+<h2>The right knee and foot at heel strike and in loading response (mean of the last strides)</h2>
+<table>{knee}</table>
 <h2>Figures</h2>{imgs}
 <h2>Parameters</h2><pre>{params}</pre>
 </body></html>

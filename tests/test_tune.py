@@ -412,3 +412,25 @@ def test_the_lock_term_is_the_stance_knees_mean_lock_torque(normal_walking):
     cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, lock_weight=100.0)
     assert 0.1 < s["lock"]["knee_lock_load"] < 0.6
     assert cost - base == pytest.approx(100.0 * s["lock"]["knee_lock_load"])
+
+
+def test_the_loading_term_prices_the_reaction_in_front_of_the_knee(normal_walking):
+    """loading_terms: the mean over the last three right strides of the reaction's line ahead of the knee
+    (knee_loading.knee_loading, tested on known answers in tests/test_report.py), kept where it is in front,
+    over the first 10 % of each stride. The default's foot lands flat and the reaction passes 3-6 cm in
+    front of the knee there (docs/MODEL.md, Findings: the ground holds the landing knee too); no stride or
+    a fall misses it by NO_STRIDE_MISS; evaluate prices it by loading_weight."""
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, loading_terms
+
+    p = normal_walking
+    kin = PlanarKinematics(from_params(p))
+    n = 1000
+    none = loading_terms(p, np.zeros((n, 9)), np.zeros((n, 9)), np.zeros((n, 4)), np.zeros((n, 4)), 786.0, kin)
+    assert none == {"grf_ahead_of_knee_in_loading_m": NO_STRIDE_MISS}
+    base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, loading_weight=100.0)
+    assert 0.02 < s["loading"]["grf_ahead_of_knee_in_loading_m"] < 0.2
+    assert cost - base == pytest.approx(100.0 * s["loading"]["grf_ahead_of_knee_in_loading_m"])
+

@@ -69,6 +69,10 @@ TUNE_TERM_WEIGHTS = (
     ("--lock-weight", 0.0,
      "weight of the lock term (the right stance knee's mean knee-lock torque, Eq. 1, over body "
      "weight x leg length, last three strides; 0 for a knee held off its lock); 0 = off"),
+    ("--loading-weight", 0.0,
+     "weight of the loading term (m by which the right foot's ground reaction passes in front of "
+     "the knee over the first 10 %% of the stride, mean of the last three strides; 0 when it "
+     "passes behind, as a human's does in loading response); 0 = off"),
 )
 
 

@@ -25,6 +25,7 @@ from scbw_core import messages as M
 from scbw_core.params import PROJECT_ROOT, ParamError, load_params
 
 from . import gait
+from . import knee_loading as kl
 from .reading import RecordingError, body_run, muscle_run, read_messages, windows
 
 NORMATIVE_DIR = PROJECT_ROOT / "data" / "normative"
@@ -38,9 +39,6 @@ SPEED_CLASSES = [("VerySlow", 0.0), ("Slow", 0.23), ("Free", 0.35), ("Fast", 0.4
 # EMG envelopes that exist for the model's muscles
 EMG_FOR = {"RF": "Rectus Femoris", "BFL": "Lateral Hamstrings", "BFS": "Lateral Hamstrings",
            "TA": "Anterior Tibialis", "GC": "Medial Gastrocnemius"}
-LOADING_FRACTION = 0.10     # of the stride from heel strike: loading response (normative: to contralateral toe-off, ~10 %)
-FIRST_CONTACT_S = 0.02      # s from heel strike over which the heel's share of the first load is taken
-MIN_LOAD_BW = 0.05          # below this vertical load (body weights) the reaction's line is not drawn: Fx/Fy is noise
 CONVERGED_DEG = 2.0          # a stride "has converged" when it differs from the next by less
 STANDARD_GRAVITY = 9.80665   # m/s^2
 
@@ -387,32 +385,12 @@ def com_channel_metrics(cb: dict | None, cyc) -> dict | None:
 
 
 def knee_loading(run: Run, cyc) -> dict:
-    """How the right stance knee is loaded, per sample of the strides cyc (NaN elsewhere and where the
-    right foot carries under MIN_LOAD_BW): grf_ahead_of_knee_m, how far ahead of the knee joint the line of the
-    right foot's ground reaction passes at the knee's height (m; + in front, so the ground extends the
-    knee, - behind, so it flexes it: the sign of the external knee moment), and heel_share, the heel's
-    part of the foot's vertical reaction (Eq. 29's heel and toe forces; 1 on the heel alone, 0 on the
-    toe alone). docs/MODEL.md, Findings: the knee in its lock, "The ground holds the landing knee too"."""
+    """knee_loading.knee_loading of the recording's right strides cyc."""
     from scbw_body.anthropometry import from_params
     from scbw_body.kinematics import PlanarKinematics
 
-    kin = PlanarKinematics(from_params(run.params))
-    n = len(run.q)
-    ahead, heel = np.full(n, np.nan), np.full(n, np.nan)
-    for a, _, c in cyc:
-        for k in range(a, c):
-            fy = run.grf_y[k, 0:2]
-            total = float(fy.sum())
-            if total < MIN_LOAD_BW * run.weight:
-                continue
-            knee = kin.joint_positions(run.q[k])[2]                   # the right knee (x, z)
-            pos, _, _ = kin.contact_points(run.q[k], run.qd[k])      # [R heel, R toe, L heel, L toe]
-            x_cop = float(pos[0:2, 0] @ fy) / total
-            z_cop = float(pos[0:2, 1] @ fy) / total
-            fx = float(run.grf_x[k, 0:2].sum())
-            ahead[k] = x_cop + fx / total * (knee[1] - z_cop) - knee[0]
-            heel[k] = float(fy[0]) / total
-    return {"grf_ahead_of_knee_m": ahead, "heel_share": heel}
+    return kl.knee_loading(PlanarKinematics(from_params(run.params)), run.q, run.qd, run.grf_x, run.grf_y,
+                           run.weight, cyc)
 
 
 def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
@@ -425,14 +403,14 @@ def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
     if not cyc:
         return None
     clin = run.clinical()
-    first = max(1, int(round(FIRST_CONTACT_S / run.dt)))
+    first = max(1, int(round(kl.FIRST_CONTACT_S / run.dt)))
     mean = lambda x: float(np.nanmean(x)) if np.any(np.isfinite(x)) else None
     return {
         "knee_flexion_at_strike_deg": float(np.mean([clin[a, 0, 1] for a, _, _ in cyc])),
         "ankle_dorsiflexion_at_strike_deg": float(np.mean([clin[a, 0, 2] for a, _, _ in cyc])),
         "heel_share_of_first_load": mean(np.concatenate([loading["heel_share"][a:a + first] for a, _, _ in cyc])),
-        "grf_ahead_of_knee_in_loading_m": mean(np.concatenate(
-            [loading["grf_ahead_of_knee_m"][a:a + max(1, int(LOADING_FRACTION * (c - a)))] for a, _, c in cyc])),
+        "grf_ahead_of_knee_in_loading_m": mean(np.concatenate([kl.in_loading(loading["grf_ahead_of_knee_m"], st)
+                                                               for st in cyc])),
     }
 
 
@@ -690,7 +668,7 @@ def fig_knee_loading(run: Run, loading: dict, cyc, out: Path) -> Path | None:
     axs[1].set_title("Heel's share of the foot's vertical reaction")
     for ax in axs:
         ax.axvline(toe_off, color="k", lw=0.8, ls=":")
-        ax.axvspan(0, 100 * LOADING_FRACTION, color="0.9", lw=0)
+        ax.axvspan(0, 100 * kl.LOADING_FRACTION, color="0.9", lw=0)
         ax.axhline(0, color="k", lw=0.5)
         ax.set_xlim(0, 70)
         ax.set_xlabel("gait cycle (%), right leg; grey: loading; dotted: toe-off")

@@ -161,6 +161,32 @@ def lock_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_y: np.ndarray,
     return {"knee_lock_load": float(np.mean(tau)) / (weight * leg_length)}
 
 
+def loading_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray,
+                  weight: float, kin, fell: bool = False) -> dict:
+    """How far in front of the right knee the ground reaction passes in loading response (docs/MODEL.md,
+    Findings: the knee in its lock, "The ground holds the landing knee too"): grf_ahead_of_knee_in_loading_m,
+    the mean over the last three right strides of the mean, over the first knee_loading.LOADING_FRACTION of
+    the stride, of max(0, the reaction's line ahead of the knee) (m; knee_loading.knee_loading, samples with
+    a load). A reaction in front of the knee extends it into its lock; a human's passes behind, which
+    flexes it, so the term is 0 then, and unlike the knee's angle, which the lock's stiff spring holds
+    within a few degrees, it falls continuously as the foot rolls more on its heel. A stride without a
+    loaded sample in that window, a run that falls, or one without a complete stride misses it by
+    NO_STRIDE_MISS (1 m, more than any walk's)."""
+    from . import gait_features as gf
+    from . import knee_loading as kl
+
+    strides = gf.right_strides(grf_y, params.simulation.dt, 3)
+    if fell or not strides:
+        return {"grf_ahead_of_knee_in_loading_m": NO_STRIDE_MISS}
+    ahead = kl.knee_loading(kin, q, qd, grf_x, grf_y, weight, strides)["grf_ahead_of_knee_m"]
+    per_stride = []
+    for st in strides:
+        window = kl.in_loading(ahead, st)
+        loaded = window[np.isfinite(window)]
+        per_stride.append(float(np.mean(np.maximum(loaded, 0.0))) if loaded.size else NO_STRIDE_MISS)
+    return {"grf_ahead_of_knee_in_loading_m": float(np.mean(per_stride))}
+
+
 def strike_terms(strides: list[dict]) -> dict:
     """How fast the right heel slides backwards as it strikes (docs/MODEL.md, Findings: the heel lands
     while the leg retracts faster than the body moves, and the ground then pushes it forwards, the
@@ -258,7 +284,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              normative_weight: float = 0.0, strike_weight: float = 0.0,
              propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
              count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
-             falls_miss_features: bool = False) -> tuple[float, dict]:
+             loading_weight: float = 0.0, falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -284,6 +310,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + knee_weight x knee_terms (rad by which the early-stance knee stays above the flexion the
            feature needs, after its most extended moment)
          + lock_weight x lock_terms (the right stance knee's mean lock torque, Eq. 1, over weight x leg length)
+         + loading_weight x loading_terms (m by which the ground reaction passes in front of the right knee
+           in loading response)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -324,6 +352,9 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["knee"] = knee_terms(strides, s["fell"])
         if lock_weight:
             s["lock"] = lock_terms(params, a["q"], a["qd"], a["grf_y"], sim.weight, sim.body.anth.leg_length, s["fell"])
+        if loading_weight:
+            s["loading"] = loading_terms(params, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight,
+                                         PlanarKinematics(sim.body.anth), s["fell"])
     finally:
         sim.close()
     if s["diverged"]:
@@ -338,7 +369,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
     priced = (("posture", posture_weight), ("timing", timing_weight), ("features", feature_weight),
               ("normative", normative_weight), ("strike", strike_weight), ("propulsion_timing", propulsion_timing_weight),
               ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight),
-              ("lock", lock_weight))
+              ("lock", lock_weight), ("loading", loading_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

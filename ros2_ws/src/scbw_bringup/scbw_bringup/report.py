@@ -1,6 +1,9 @@
 """`scbw report RUN.mcap [--out DIR] [--compare OTHER.mcap]`: the paper's figures (Figs. 4-7)
 and gait metrics of a recording, beside normative human data, as PNGs, metrics.json and an
-index.html page. It reads the file only, so it works on replays and on files made elsewhere.
+index.html page; and two analyses of the stance knee (docs/MODEL.md, Findings: the knee in its
+lock): the cerebro-cerebellar COM channel recomputed from the recorded body states (com_channel),
+and how the ground loads the knee (knee_loading). It reads the file only, so it works on replays
+and on files made elsewhere.
 
 Sign conventions: the model's joint angles (Eq. 18) become clinical ones for every
 comparison with normative data: hip = thigh flexion from the vertical (the model's

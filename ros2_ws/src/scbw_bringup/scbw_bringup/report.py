@@ -226,6 +226,23 @@ def mean_cycle(signal: np.ndarray, cycles, pct=np.linspace(0, 100, 51)) -> np.nd
     return np.mean([normalised(signal, a, c, pct) for a, _, c in cycles], axis=0)
 
 
+def mean_cycle_where_defined(signal: np.ndarray, cycles, pct=np.linspace(0, 100, 51)) -> np.ndarray | None:
+    """mean_cycle of a signal that is NaN where it is undefined (a stance measure in swing): at each
+    point the mean of the cycles that have a value there, NaN where none has."""
+    if not cycles:
+        return None
+    curves = np.array([normalised(signal, a, c, pct) for a, _, c in cycles])
+    out = np.full(len(pct), np.nan)
+    some = np.isfinite(curves).any(axis=0)
+    out[some] = np.nanmean(curves[:, some], axis=0)
+    return out
+
+
+def toe_off_percent(cycles) -> float:
+    """The mean toe-off of (heel strike, toe-off, next strike) cycles, in % of the cycle."""
+    return 100.0 * float(np.mean([(o - a) / (c - a) for a, o, c in cycles]))
+
+
 def convergence_time(run: Run, ev: Events) -> float | None:
     """The first heel strike after which every stride differs from the next by < CONVERGED_DEG (RMS)."""
     s = ev.strikes[0]
@@ -405,12 +422,12 @@ def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
     loading response, which flexes it. None without a complete stride."""
     if not cyc:
         return None
-    clin = run.clinical()
+    at_strike = clinical_angles(run.q[[a for a, _, _ in cyc]])         # (strides, 2, 3), the strike samples only
     first = max(1, int(round(kl.FIRST_CONTACT_S / run.dt)))
     mean = lambda x: float(np.nanmean(x)) if np.any(np.isfinite(x)) else None
     return {
-        "knee_flexion_at_strike_deg": float(np.mean([clin[a, 0, 1] for a, _, _ in cyc])),
-        "ankle_dorsiflexion_at_strike_deg": float(np.mean([clin[a, 0, 2] for a, _, _ in cyc])),
+        "knee_flexion_at_strike_deg": float(np.mean(at_strike[:, 0, 1])),
+        "ankle_dorsiflexion_at_strike_deg": float(np.mean(at_strike[:, 0, 2])),
         "heel_share_of_first_load": mean(np.concatenate([loading["heel_share"][a:a + first] for a, _, _ in cyc])),
         "grf_ahead_of_knee_in_loading_m": mean(np.concatenate([kl.in_loading(loading["grf_ahead_of_knee_m"], st)
                                                                for st in cyc])),
@@ -624,8 +641,8 @@ def fig_com_channel(run: Run, cb: dict | None, cyc, out: Path) -> Path | None:
         return None
     plt = _plt()
     pct = np.linspace(0, 100, 101)
-    mean = lambda sig: np.mean([normalised(sig, a, c, pct) for a, _, c in cyc], axis=0)
-    toe_off = 100.0 * float(np.mean([(o - a) / (c - a) for a, o, c in cyc]))
+    mean = lambda sig: mean_cycle(sig, cyc, pct)
+    toe_off = toe_off_percent(cyc)
     c = run.params.cerebrocerebellum
     fig, axs = plt.subplots(1, 3, figsize=(13, 3.6))
     axs[0].plot(pct, mean(cb["x_com_hat"][:, 0]), color="tab:red", lw=2, label="x_com_hat (right leg)")
@@ -655,13 +672,8 @@ def fig_knee_loading(run: Run, loading: dict, cyc, out: Path) -> Path | None:
         return None
     plt = _plt()
     pct = np.linspace(0, 100, 101)
-    def mean(sig):                       # over the strides, where any has a value (NaN in swing)
-        curves = np.array([normalised(sig, a, c, pct) for a, _, c in cyc])
-        out = np.full(len(pct), np.nan)
-        some = np.isfinite(curves).any(axis=0)
-        out[some] = np.nanmean(curves[:, some], axis=0)
-        return out
-    toe_off = 100.0 * float(np.mean([(o - a) / (c - a) for a, o, c in cyc]))
+    mean = lambda sig: mean_cycle_where_defined(sig, cyc, pct)          # NaN in swing
+    toe_off = toe_off_percent(cyc)
     fig, axs = plt.subplots(1, 2, figsize=(11, 3.6))
     axs[0].plot(pct, 100.0 * mean(loading["grf_ahead_of_knee_m"]), color="tab:red", lw=2)
     axs[0].set_ylabel("cm ahead of the knee")
@@ -719,21 +731,22 @@ def write_index(out_dir: Path, run: Run, m: dict, figs) -> None:
     def fmt(v):
         return "-" if v is None else (f"{v:.3f}" if isinstance(v, float) else html.escape(str(v)))
 
-    rows = "".join(f"<tr><td>{html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in m.items()
-                   if not isinstance(v, (dict, list)))
+    def table_rows(items, prefix=""):
+        return "".join(f"<tr><td>{prefix}{html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in items)
+
+    rows = table_rows((k, v) for k, v in m.items() if not isinstance(v, (dict, list)))
     joints = "".join(f"<tr><td>{j}</td><td>{fmt(v['correlation'])}</td><td>{fmt(v['rms_deg'])}</td></tr>"
                      for j, v in m["joints_vs_normative"].items())
     grf = "".join(f"<tr><td>{k}</td><td>{fmt(v) if not isinstance(v, list) else ', '.join(fmt(x) for x in v)}</td></tr>"
                   for k, v in (m["grf_bw"] or {}).items())
     gf = m.get("gait_features") or {}
-    feats = "".join(f"<tr><td>{html.escape(k)}</td><td>{fmt(v)}</td></tr>"
-                    for k, v in gf.get("fraction_of_strides_with", {}).items())
+    feats = table_rows(gf.get("fraction_of_strides_with", {}).items())
     if gf:
         feats += (f"<tr><td>heel velocity at strike, m/s (horizontal, vertical)</td>"
                   f"<td>{', '.join(fmt(x) for x in gf['heel_strike_velocity_mps'])}</td></tr>")
-        feats += "".join(f"<tr><td>mean {html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in gf["means"].items())
-    com = "".join(f"<tr><td>{html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in (m.get("com_channel") or {}).items())
-    knee = "".join(f"<tr><td>{html.escape(k)}</td><td>{fmt(v)}</td></tr>" for k, v in (m.get("knee_loading") or {}).items())
+        feats += table_rows(gf["means"].items(), prefix="mean ")
+    com = table_rows((m.get("com_channel") or {}).items())
+    knee = table_rows((m.get("knee_loading") or {}).items())
     com_missing = ("Not recomputed: the recording has no /scbw/initial_state, the history the delay lines start with."
                    if run.initial is None else "No complete right stride.")
     params = html.escape(json.dumps(run.params.as_dict(), indent=1))

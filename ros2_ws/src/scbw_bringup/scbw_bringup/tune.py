@@ -353,8 +353,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if lock_weight:
             s["lock"] = lock_terms(params, a["q"], a["qd"], a["grf_y"], sim.weight, sim.body.anth.leg_length, s["fell"])
         if loading_weight:
-            s["loading"] = loading_terms(params, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight,
-                                         PlanarKinematics(sim.body.anth), s["fell"])
+            s["loading"] = loading_terms(params, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight, sim.body.kin,
+                                         s["fell"])
     finally:
         sim.close()
     if s["diverged"]:

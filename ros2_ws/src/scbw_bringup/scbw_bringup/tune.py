@@ -317,7 +317,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
     good-looking strides can cost less than a walk that misses a feature by much).
     """
-    from scbw_body.kinematics import PlanarKinematics, leg_angles
+    from scbw_body.kinematics import leg_angles
     from . import gait_features as gf
     from .headless import Simulation
     from .run import summary_of
@@ -335,7 +335,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if any((feature_weight, strike_weight, propulsion_timing_weight, valley_weight, count_weight,
                 knee_weight)):   # the terms of the last three right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
-                                      kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
+                                      kinematics=sim.body.kin, q=a["q"], qd=a["qd"])
         if feature_weight:
             s["features"] = feature_terms(strides, falls_miss_features and s["fell"])
         if normative_weight:

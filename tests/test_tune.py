@@ -434,3 +434,47 @@ def test_the_loading_term_prices_the_reaction_in_front_of_the_knee(normal_walkin
     assert 0.02 < s["loading"]["grf_ahead_of_knee_in_loading_m"] < 0.2
     assert cost - base == pytest.approx(100.0 * s["loading"]["grf_ahead_of_knee_in_loading_m"])
 
+
+
+def test_heel_rocker_miss_counts_the_toe_and_a_bounce():
+    """knee_loading.heel_rocker_miss on known heel shares: over the first HEEL_ROCKER_FRACTION of the stride,
+    the samples before the first load are skipped, the heel alone misses nothing, half the load on the toe
+    misses 0.5, and a sample without load after the first (a bounce) misses 1."""
+    from scbw_bringup.knee_loading import HEEL_ROCKER_FRACTION, heel_rocker_miss
+
+    n = 1000
+    window = int(HEEL_ROCKER_FRACTION * n)                 # 50 samples of a 1000-sample stride
+    stride = (0, 600, n)
+    share = np.full(n, np.nan)
+    share[10:] = 1.0                                       # unloaded for 10 samples, then the heel alone
+    assert heel_rocker_miss(share, stride) == 0.0
+    share[10:window] = 0.5                                 # foot flat at once
+    assert heel_rocker_miss(share, stride) == pytest.approx(0.5)
+    share[10:window] = 1.0
+    share[20:30] = np.nan                                  # the heel bounces off for 10 of the 40 loaded-on samples
+    assert heel_rocker_miss(share, stride) == pytest.approx(10 / 40)
+    share[window:] = 0.0                                   # the toe after the window does not count
+    assert heel_rocker_miss(share, stride) == pytest.approx(10 / 40)
+    assert heel_rocker_miss(np.full(n, np.nan), stride) == 1.0
+
+
+def test_the_landing_term_prices_a_flat_landing(normal_walking):
+    """landing_terms: the heel's missing share of the first load (heel_rocker_miss) and the ankle at heel strike
+    outside the normative band (-2.1 to 3.5 deg at free speed), means of the last three right strides. The
+    default's foot lands 16 deg plantarflexed and is flat within 10 ms (docs/MODEL.md, Findings: the ground
+    holds the landing knee too); no stride or a fall misses each by NO_STRIDE_MISS; evaluate prices their sum
+    by landing_weight."""
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, landing_terms
+
+    p = normal_walking
+    kin = PlanarKinematics(from_params(p))
+    n = 1000
+    none = landing_terms(p, np.zeros((n, 9)), np.zeros((n, 9)), np.zeros((n, 4)), np.zeros((n, 4)), 786.0, kin, 1.2)
+    assert none == {"heel_rocker_miss": NO_STRIDE_MISS, "ankle_at_strike_rad": NO_STRIDE_MISS}
+    base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, landing_weight=100.0)
+    assert 0.1 < s["landing"]["heel_rocker_miss"] < 0.6
+    assert np.radians(8.0) < s["landing"]["ankle_at_strike_rad"] < np.radians(20.0)
+    assert cost - base == pytest.approx(100.0 * sum(s["landing"].values()))

@@ -73,6 +73,10 @@ TUNE_TERM_WEIGHTS = (
      "weight of the loading term (m by which the right foot's ground reaction passes in front of "
      "the knee over the first 10 %% of the stride, mean of the last three strides; 0 when it "
      "passes behind, as a human's does in loading response); 0 = off"),
+    ("--landing-weight", 0.0,
+     "weight of the landing term (the heel's missing share of the right foot's load over the first "
+     "5 %% of the stride, a bounce counting fully, plus rad of the ankle at heel strike outside the "
+     "normative band; 0 for a heel rocker); 0 = off"),
 )
 
 

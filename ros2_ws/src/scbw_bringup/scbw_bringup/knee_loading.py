@@ -13,6 +13,8 @@ import numpy as np
 LOADING_FRACTION = 0.10     # of the stride from heel strike: loading response (normative: to contralateral toe-off, ~10 %)
 FIRST_CONTACT_S = 0.02      # s from heel strike over which the heel's share of the first load is taken
 MIN_LOAD_BW = 0.05          # below this vertical load (body weights) the reaction's line is not drawn: Fx/Fy is noise
+HEEL_ROCKER_FRACTION = 0.05 # of the stride from heel strike over which a human heel carries the load alone: the
+                            # normative ankle plantarflexes, lowering the forefoot, until 6 % (joint_rotations_deg.csv)
 
 
 def knee_loading(kin, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight: float,
@@ -40,6 +42,21 @@ def knee_loading(kin, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: n
             ahead[k] = x_cop + fx / total * (knee[1] - z_cop) - knee[0]
             heel[k] = float(fy[0]) / total
     return {"grf_ahead_of_knee_m": ahead, "heel_share": heel}
+
+
+def heel_rocker_miss(heel_share: np.ndarray, stride) -> float:
+    """How far one stride's landing is from a heel rocker (docs/MODEL.md, Findings: "The ground holds the
+    landing knee too"): the mean, over the first HEEL_ROCKER_FRACTION of the stride, of 1 - heel_share
+    (knee_loading's), from the first loaded sample on, with each unloaded sample after it (the foot bounced
+    off the ground) counting 1. 0 when the heel alone carries the load throughout, 1 for a foot that lands on
+    its toe or bounces off; 1 too when the foot carries no load in the window."""
+    a, _, c = stride
+    window = heel_share[a:a + max(1, int(HEEL_ROCKER_FRACTION * (c - a)))]
+    loaded = np.flatnonzero(np.isfinite(window))
+    if not loaded.size:
+        return 1.0
+    after = window[loaded[0]:]
+    return float(np.mean(np.where(np.isfinite(after), 1.0 - after, 1.0)))
 
 
 def in_loading(signal: np.ndarray, stride) -> np.ndarray:

@@ -187,6 +187,34 @@ def loading_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarr
     return {"grf_ahead_of_knee_in_loading_m": float(np.mean(per_stride))}
 
 
+def landing_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray,
+                  weight: float, kin, target_speed: float, fell: bool = False) -> dict:
+    """How far the right foot's landing is from a heel rocker (docs/MODEL.md, Findings: "The ground holds
+    the landing knee too": the default's foot lands 16 deg plantarflexed and flat within 10 ms,
+    normal_walking_d5's heel lands first but bounces off), means over the last three right strides:
+    heel_rocker_miss, of knee_loading.heel_rocker_miss (0 when the heel alone carries the load over the
+    first knee_loading.HEEL_ROCKER_FRACTION of the stride, 1 on the toe or off the ground), and
+    ankle_at_strike_rad, how far the ankle's dorsiflexion at heel strike lies outside the normative band
+    at 0 % of the cycle (rad; data/normative's joint_rotations_deg.csv, the speed class of target_speed:
+    -2.1 to 3.5 deg at free speed). Where the loading term prices the reaction's line at the knee, this
+    prices the landing that puts it there. A run that falls, or has no complete stride, misses each by
+    NO_STRIDE_MISS."""
+    from . import gait_features as gf
+    from . import knee_loading as kl
+    from .report import clinical_angles, leg_length, normative_band, speed_class
+
+    strides = gf.right_strides(grf_y, params.simulation.dt, 3)
+    if fell or not strides:
+        return {"heel_rocker_miss": NO_STRIDE_MISS, "ankle_at_strike_rad": NO_STRIDE_MISS}
+    heel = kl.knee_loading(kin, q, qd, grf_x, grf_y, weight, strides)["heel_share"]
+    _, lo, hi, _ = normative_band("joint_rotations_deg.csv", "Ankle Dorsi/Plantarflexion",
+                                  speed_class(target_speed, leg_length(params)))
+    ankle = clinical_angles(q[[a for a, _, _ in strides]])[:, 0, 2]        # deg, at each strike
+    outside = np.maximum(lo[0] - ankle, 0.0) + np.maximum(ankle - hi[0], 0.0)
+    return {"heel_rocker_miss": float(np.mean([kl.heel_rocker_miss(heel, st) for st in strides])),
+            "ankle_at_strike_rad": float(np.radians(np.mean(outside)))}
+
+
 def strike_terms(strides: list[dict]) -> dict:
     """How fast the right heel slides backwards as it strikes (docs/MODEL.md, Findings: the heel lands
     while the leg retracts faster than the body moves, and the ground then pushes it forwards, the
@@ -284,7 +312,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
              normative_weight: float = 0.0, strike_weight: float = 0.0,
              propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
              count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
-             loading_weight: float = 0.0, falls_miss_features: bool = False) -> tuple[float, dict]:
+             loading_weight: float = 0.0, landing_weight: float = 0.0,
+             falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -312,6 +341,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + lock_weight x lock_terms (the right stance knee's mean lock torque, Eq. 1, over weight x leg length)
          + loading_weight x loading_terms (m by which the ground reaction passes in front of the right knee
            in loading response)
+         + landing_weight x the sum of landing_terms (the heel's missing share of the first load, and rad of
+           the ankle at heel strike outside the normative band)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -355,6 +386,9 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if loading_weight:
             s["loading"] = loading_terms(params, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight, sim.body.kin,
                                          s["fell"])
+        if landing_weight:
+            s["landing"] = landing_terms(params, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight, sim.body.kin,
+                                         target_speed, s["fell"])
     finally:
         sim.close()
     if s["diverged"]:
@@ -369,7 +403,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
     priced = (("posture", posture_weight), ("timing", timing_weight), ("features", feature_weight),
               ("normative", normative_weight), ("strike", strike_weight), ("propulsion_timing", propulsion_timing_weight),
               ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight),
-              ("lock", lock_weight), ("loading", loading_weight))
+              ("lock", lock_weight), ("loading", loading_weight), ("landing", landing_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

@@ -142,6 +142,7 @@ def test_the_knee_loading_measures_follow_the_ground_reaction_and_the_foot(tmp_p
     assert m["knee_flexion_at_strike_deg"] == pytest.approx(0.0, abs=1e-9)
     assert m["ankle_dorsiflexion_at_strike_deg"] == pytest.approx(0.0, abs=1e-9)
     assert 0.97 < m["heel_share_of_first_load"] < 0.99
+    assert 0.01 < m["heel_rocker_miss"] < 0.03                   # the toe's 10 N of 0.6-1.0 BW, over 5 % of the stride
     assert np.all(np.isnan(loading["heel_share"][cyc[0][1] + 10:cyc[0][2] - 10]))      # swing: no load
 
 

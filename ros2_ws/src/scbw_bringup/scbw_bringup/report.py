@@ -419,7 +419,9 @@ def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
     degrees), the heel's share of the foot's first load (over FIRST_CONTACT_S after the strike), and
     where the ground reaction passes the knee over the first LOADING_FRACTION of the stride (m ahead of
     it). A human heel lands first, the knee 5-11 deg flexed, and the reaction passes behind the knee in
-    loading response, which flexes it. None without a complete stride."""
+    loading response, which flexes it. heel_rocker_miss is the tuner's landing measure
+    (knee_loading.heel_rocker_miss: 0 when the heel alone carries the load over the first
+    HEEL_ROCKER_FRACTION of the stride, 1 on the toe or off the ground). None without a complete stride."""
     if not cyc:
         return None
     at_strike = clinical_angles(run.q[[a for a, _, _ in cyc]])         # (strides, 2, 3), the strike samples only
@@ -431,6 +433,7 @@ def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
         "heel_share_of_first_load": mean(np.concatenate([loading["heel_share"][a:a + first] for a, _, _ in cyc])),
         "grf_ahead_of_knee_in_loading_m": mean(np.concatenate([kl.in_loading(loading["grf_ahead_of_knee_m"], st)
                                                                for st in cyc])),
+        "heel_rocker_miss": float(np.mean([kl.heel_rocker_miss(loading["heel_share"], st) for st in cyc])),
     }
 
 

@@ -216,6 +216,23 @@ def test_early_knee_bending_counts_only_flexion_after_contact():
     )["early_stance_knee"]
 
 
+def test_swing_knee_extension_rate_is_the_fastest_extension_after_the_swing_peak():
+    """gait_features.stride_features' swing_knee_extension_rate on a made-up stride of 1000 samples (stance 600):
+    the swing knee flexes to 60 deg at 80 %, extends to 5 deg by 90 % (5.5 deg per % of the stride, the
+    fastest) and to 0 by 100 %; in rad per stride that is 5.5 deg x 100. The flexion before the swing peak
+    does not count, however fast."""
+    deg = np.radians
+    n, off = 1000, 600
+    knee = np.zeros(n + 1)
+    knee[off:800] = np.linspace(0.0, deg(-60.0), 200)           # fast flexion (0.3 deg per sample): not counted
+    knee[800:900] = np.linspace(deg(-60.0), deg(-5.0), 100, endpoint=False)
+    knee[900:n + 1] = np.linspace(deg(-5.0), 0.0, n + 1 - 900)
+    zeros = np.zeros(n + 1)
+    f = gf.stride_features(zeros + 1.0, zeros, zeros, knee, 0.001, (0, off, n))
+    assert f["swing_knee_extension_rate"] == pytest.approx(deg(55.0 / 100) * n, rel=1e-9)
+    assert f["swing_knee_flexion_rad"] == pytest.approx(deg(60.0))
+
+
 def test_knee_lowest_after_peak_says_how_far_a_locked_knee_is_from_flexing():
     """gait_features.knee_lowest_after_peak: the most flexed angle after the most extended one;
     for a knee in its lock that eases back it is the (positive) angle it eases back to, where

@@ -478,3 +478,23 @@ def test_the_landing_term_prices_a_flat_landing(normal_walking):
     assert 0.1 < s["landing"]["heel_rocker_miss"] < 0.6
     assert np.radians(8.0) < s["landing"]["ankle_at_strike_rad"] < np.radians(20.0)
     assert cost - base == pytest.approx(100.0 * sum(s["landing"].values()))
+
+
+def test_the_whip_term_prices_a_swing_knee_faster_than_a_human_s(normal_walking):
+    """whip_terms: max(0, 1 - normative / rate) of each stride's fastest late-swing knee extension, against the
+    normative knee's (3.4 deg per % of the cycle at free speed, 6.0 rad per stride); the default's knee
+    extends about three times as fast (docs/MODEL.md, Findings: the swing knee whips). No stride or a fall
+    misses it by NO_STRIDE_MISS; evaluate prices it by whip_weight."""
+    from scbw_bringup.report import normative_swing_knee_extension_rate
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, whip_terms
+
+    p = normal_walking
+    normative = normative_swing_knee_extension_rate("Free")
+    assert np.radians(3.3 * 100) < normative < np.radians(3.5 * 100)
+    slow, fast = {"swing_knee_extension_rate": 0.5 * normative}, {"swing_knee_extension_rate": 4.0 * normative}
+    assert whip_terms(p, [slow, fast], 1.2) == {"swing_knee_whip": pytest.approx(0.5 * 0.75)}
+    assert whip_terms(p, [], 1.2) == whip_terms(p, [slow], 1.2, fell=True) == {"swing_knee_whip": NO_STRIDE_MISS}
+    base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, whip_weight=100.0)
+    assert 0.6 < s["whip"]["swing_knee_whip"] < 0.8
+    assert cost - base == pytest.approx(100.0 * s["whip"]["swing_knee_whip"])

@@ -77,6 +77,10 @@ TUNE_TERM_WEIGHTS = (
      "weight of the landing term (the heel's missing share of the right foot's load over the first "
      "5 %% of the stride, a bounce counting fully, plus rad of the ankle at heel strike outside the "
      "normative band; 0 for a heel rocker); 0 = off"),
+    ("--whip-weight", 0.0,
+     "weight of the whip term (1 - the normative / the right knee's fastest extension in late swing, "
+     "mean of the last three strides, 0 when it is no faster than a human's; a fall misses it by 1); "
+     "0 = off"),
 )
 
 

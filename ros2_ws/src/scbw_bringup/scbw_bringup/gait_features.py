@@ -85,7 +85,10 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     push_off_from_toe_off it changes smoothly as a late-swing drop of the foot and the toe-off valley trade
     places), early_knee_flexion_rad (early_knee_bending over the first EARLY_STANCE_FRACTION of stance),
     early_knee_lowest_after_peak_rad (knee_lowest_after_peak over the same samples),
-    swing_knee_flexion_rad (the deepest flexion from toe-off to the next strike)."""
+    swing_knee_flexion_rad (the deepest flexion from toe-off to the next strike),
+    swing_knee_extension_rate (the fastest extension of the knee from that deepest flexion to the next
+    strike, rad per stride: d(knee)/d(fraction of the stride); docs/MODEL.md, Findings: "The swing knee
+    whips")."""
     a0, off, a1 = stride
     fy = Fy[a0:off]
     width = max(1, int(round(VGRF_SMOOTH_S / dt)))
@@ -102,6 +105,9 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     p = peaks(smooth, VGRF_PEAK_PROMINENCE)
     early = lambda fraction: max(1, int(fraction * n))   # samples; a stance of a few samples still has one
     early_knee = stance_knee[:early(EARLY_STANCE_FRACTION)]
+    swing_knee = knee[off:a1]
+    extending = swing_knee[int(np.argmin(swing_knee)):]          # from the deepest swing flexion to the strike
+    extension_rate = float(np.max(np.diff(extending))) * (a1 - a0) if len(extending) > 1 else 0.0
     return {
         "vgrf_peaks": p,
         "vgrf_peak_values_bw": [float(smooth[k]) for k in p],
@@ -115,7 +121,8 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
         "push_off_excess_rad": float(near_toe_off.min() - ank[k_min]),
         "early_knee_flexion_rad": early_knee_bending(early_knee),
         "early_knee_lowest_after_peak_rad": knee_lowest_after_peak(early_knee),
-        "swing_knee_flexion_rad": float(-knee[off:a1].min()),
+        "swing_knee_flexion_rad": float(-swing_knee.min()),
+        "swing_knee_extension_rate": extension_rate,
     }
 
 
@@ -202,7 +209,8 @@ def run_features(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight
 
 
 MEASURES = ("braking_bw", "propulsion_bw", "propulsion_onset_stance", "propulsion_peak_stance", "push_off_from_toe_off",
-            "push_off_depth_rad", "push_off_excess_rad", "early_knee_flexion_rad", "swing_knee_flexion_rad")
+            "push_off_depth_rad", "push_off_excess_rad", "early_knee_flexion_rad", "swing_knee_flexion_rad",
+            "swing_knee_extension_rate")
 
 
 def features_summary(theta: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, weight: float, dt: float,

@@ -343,6 +343,17 @@ def normative_propulsion_timing(speed: str) -> list[float]:
     return list(gf.propulsion_timing(ref[pct <= 100.0 * foot_off]))
 
 
+def normative_swing_knee_extension_rate(speed: str) -> float:
+    """The fastest extension of the knee in the normative swing of speed class `speed`, in the unit of
+    gait_features' swing_knee_extension_rate (rad per stride): the steepest fall of the mean knee flexion
+    curve after its swing peak (joint_rotations_deg.csv; 3.4 deg per % of the cycle, at 88 %, at free speed:
+    6.0 rad per stride)."""
+    pct, _, _, knee = normative_joint("knee", speed)
+    after_peak = pct >= pct[int(np.argmax(knee))]
+    slope = np.gradient(knee, pct)[after_peak]                  # deg per % of the cycle
+    return float(np.radians(-slope.min() * 100.0))
+
+
 def section_3_1_features(run: Run, theta: np.ndarray, last: int) -> dict | None:
     """The paper's Section 3.1 gait features over the last `last` right strides, measured as
     tests/test_gait.py measures them (gait_features.features_summary: per feature the fraction

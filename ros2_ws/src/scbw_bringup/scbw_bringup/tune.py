@@ -215,6 +215,25 @@ def landing_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarr
             "ankle_at_strike_rad": float(np.radians(np.mean(outside)))}
 
 
+def whip_terms(params: Params, strides: list[dict], target_speed: float, fell: bool = False) -> dict:
+    """How much faster than a human's the swing knee extends into the strike (docs/MODEL.md, Findings:
+    "The swing knee whips": the default's knee extends three times as fast as the normative one's, into its
+    lock 9 % of a stride before the strike, and the stretch of GC drops the foot; normal_walking_d5's is
+    still whipping as the heel lands, and the heel bounces off): swing_knee_whip, the mean over the last
+    three right strides (strides: gait_features.run_features of the run) of max(0, 1 - normative / rate),
+    where rate is the stride's swing_knee_extension_rate and normative report.
+    normative_swing_knee_extension_rate of the speed class of target_speed. 0 for a knee that extends no
+    faster than a human's; it rises towards 1 as the extension gets faster (0.69 at three times). A run
+    that falls, or has no complete stride, misses it by NO_STRIDE_MISS."""
+    from .report import leg_length, normative_swing_knee_extension_rate, speed_class
+
+    if fell or not strides:
+        return {"swing_knee_whip": NO_STRIDE_MISS}
+    normative = normative_swing_knee_extension_rate(speed_class(target_speed, leg_length(params)))
+    return {"swing_knee_whip": float(np.mean([max(0.0, 1.0 - normative / max(f["swing_knee_extension_rate"], 1e-9))
+                                              for f in strides]))}
+
+
 def strike_terms(strides: list[dict]) -> dict:
     """How fast the right heel slides backwards as it strikes (docs/MODEL.md, Findings: the heel lands
     while the leg retracts faster than the body moves, and the ground then pushes it forwards, the
@@ -312,7 +331,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              normative_weight: float = 0.0, strike_weight: float = 0.0,
              propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
              count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
-             loading_weight: float = 0.0, landing_weight: float = 0.0,
+             loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
              falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
@@ -343,6 +362,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
            in loading response)
          + landing_weight x the sum of landing_terms (the heel's missing share of the first load, and rad of
            the ankle at heel strike outside the normative band)
+         + whip_weight x whip_terms (how much faster than a human's the swing knee extends into the strike)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -364,7 +384,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
         if any((feature_weight, strike_weight, propulsion_timing_weight, valley_weight, count_weight,
-                knee_weight)):   # the terms of the last three right strides, measured once
+                knee_weight, whip_weight)):   # the terms of the last three right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                       kinematics=sim.body.kin, q=a["q"], qd=a["qd"])
         if feature_weight:
@@ -386,6 +406,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if loading_weight:
             s["loading"] = loading_terms(params, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight, sim.body.kin,
                                          s["fell"])
+        if whip_weight:
+            s["whip"] = whip_terms(params, strides, target_speed, s["fell"])
         if landing_weight:
             s["landing"] = landing_terms(params, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight, sim.body.kin,
                                          target_speed, s["fell"])
@@ -403,7 +425,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
     priced = (("posture", posture_weight), ("timing", timing_weight), ("features", feature_weight),
               ("normative", normative_weight), ("strike", strike_weight), ("propulsion_timing", propulsion_timing_weight),
               ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight),
-              ("lock", lock_weight), ("loading", loading_weight), ("landing", landing_weight))
+              ("lock", lock_weight), ("loading", loading_weight), ("landing", landing_weight),
+              ("whip", whip_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

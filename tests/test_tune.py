@@ -420,20 +420,14 @@ def test_the_loading_term_prices_the_reaction_in_front_of_the_knee(normal_walkin
     over the first 10 % of each stride. The default's foot lands flat and the reaction passes 3-6 cm in
     front of the knee there (docs/MODEL.md, Findings: the ground holds the landing knee too); no stride or
     a fall misses it by NO_STRIDE_MISS; evaluate prices it by loading_weight."""
-    from scbw_body.anthropometry import from_params
-    from scbw_body.kinematics import PlanarKinematics
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, loading_terms
 
     p = normal_walking
-    kin = PlanarKinematics(from_params(p))
-    n = 1000
-    none = loading_terms(p, np.zeros((n, 9)), np.zeros((n, 9)), np.zeros((n, 4)), np.zeros((n, 4)), 786.0, kin)
-    assert none == {"grf_ahead_of_knee_in_loading_m": NO_STRIDE_MISS}
+    assert loading_terms([], None) == {"grf_ahead_of_knee_in_loading_m": NO_STRIDE_MISS}
     base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
     cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, loading_weight=100.0)
     assert 0.02 < s["loading"]["grf_ahead_of_knee_in_loading_m"] < 0.2
     assert cost - base == pytest.approx(100.0 * s["loading"]["grf_ahead_of_knee_in_loading_m"])
-
 
 
 def test_heel_rocker_miss_counts_the_toe_and_a_bounce():
@@ -464,14 +458,10 @@ def test_the_landing_term_prices_a_flat_landing(normal_walking):
     default's foot lands 16 deg plantarflexed and is flat within 10 ms (docs/MODEL.md, Findings: the ground
     holds the landing knee too); no stride or a fall misses each by NO_STRIDE_MISS; evaluate prices their sum
     by landing_weight."""
-    from scbw_body.anthropometry import from_params
-    from scbw_body.kinematics import PlanarKinematics
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, landing_terms
 
     p = normal_walking
-    kin = PlanarKinematics(from_params(p))
-    n = 1000
-    none = landing_terms(p, np.zeros((n, 9)), np.zeros((n, 9)), np.zeros((n, 4)), np.zeros((n, 4)), 786.0, kin, 1.2)
+    none = landing_terms(p, np.zeros((1000, 9)), [], None, 1.2)
     assert none == {"heel_rocker_miss": NO_STRIDE_MISS, "ankle_at_strike_rad": NO_STRIDE_MISS}
     base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
     cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, landing_weight=100.0)

@@ -161,8 +161,7 @@ def lock_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_y: np.ndarray,
     return {"knee_lock_load": float(np.mean(tau)) / (weight * leg_length)}
 
 
-def loading_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray,
-                  weight: float, kin, fell: bool = False) -> dict:
+def loading_terms(strides: list, loading: dict | None, fell: bool = False) -> dict:
     """How far in front of the right knee the ground reaction passes in loading response (docs/MODEL.md,
     Findings: the knee in its lock, "The ground holds the landing knee too"): grf_ahead_of_knee_in_loading_m,
     the mean over the last three right strides of the mean, over the first knee_loading.LOADING_FRACTION of
@@ -171,14 +170,13 @@ def loading_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarr
     flexes it, so the term is 0 then, and unlike the knee's angle, which the lock's stiff spring holds
     within a few degrees, it falls continuously as the foot rolls more on its heel. A stride without a
     loaded sample in that window, a run that falls, or one without a complete stride misses it by
-    NO_STRIDE_MISS (1 m, more than any walk's)."""
-    from . import gait_features as gf
+    NO_STRIDE_MISS (1 m, more than any walk's). strides: the last three right strides
+    (gait_features.right_strides); loading: knee_loading.knee_loading over them (None without strides)."""
     from . import knee_loading as kl
 
-    strides = gf.right_strides(grf_y, params.simulation.dt, 3)
     if fell or not strides:
         return {"grf_ahead_of_knee_in_loading_m": NO_STRIDE_MISS}
-    ahead = kl.knee_loading(kin, q, qd, grf_x, grf_y, weight, strides)["grf_ahead_of_knee_m"]
+    ahead = loading["grf_ahead_of_knee_m"]
     per_stride = []
     for st in strides:
         window = kl.in_loading(ahead, st)
@@ -187,8 +185,8 @@ def loading_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarr
     return {"grf_ahead_of_knee_in_loading_m": float(np.mean(per_stride))}
 
 
-def landing_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray,
-                  weight: float, kin, target_speed: float, fell: bool = False) -> dict:
+def landing_terms(params: Params, q: np.ndarray, strides: list, loading: dict | None, target_speed: float,
+                  fell: bool = False) -> dict:
     """How far the right foot's landing is from a heel rocker (docs/MODEL.md, Findings: "The ground holds
     the landing knee too": the default's foot lands 16 deg plantarflexed and flat within 10 ms,
     normal_walking_d5's heel lands first but bounces off), means over the last three right strides:
@@ -198,17 +196,14 @@ def landing_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarr
     at 0 % of the cycle (rad; data/normative's joint_rotations_deg.csv, the speed class of target_speed:
     -2.1 to 3.5 deg at free speed). Where the loading term prices the reaction's line at the knee, this
     prices the landing that puts it there. A run that falls, or has no complete stride, misses each by
-    NO_STRIDE_MISS."""
-    from . import gait_features as gf
+    NO_STRIDE_MISS. q: the run's (n, 9) coordinates; strides, loading: as for loading_terms."""
     from . import knee_loading as kl
-    from .report import clinical_angles, leg_length, normative_band, speed_class
+    from .report import clinical_angles, leg_length, normative_joint, speed_class
 
-    strides = gf.right_strides(grf_y, params.simulation.dt, 3)
     if fell or not strides:
         return {"heel_rocker_miss": NO_STRIDE_MISS, "ankle_at_strike_rad": NO_STRIDE_MISS}
-    heel = kl.knee_loading(kin, q, qd, grf_x, grf_y, weight, strides)["heel_share"]
-    _, lo, hi, _ = normative_band("joint_rotations_deg.csv", "Ankle Dorsi/Plantarflexion",
-                                  speed_class(target_speed, leg_length(params)))
+    heel = loading["heel_share"]
+    _, lo, hi, _ = normative_joint("ankle", speed_class(target_speed, leg_length(params)))
     ankle = clinical_angles(q[[a for a, _, _ in strides]])[:, 0, 2]        # deg, at each strike
     outside = np.maximum(lo[0] - ankle, 0.0) + np.maximum(ankle - hi[0], 0.0)
     return {"heel_rocker_miss": float(np.mean([kl.heel_rocker_miss(heel, st) for st in strides])),
@@ -370,6 +365,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
     """
     from scbw_body.kinematics import leg_angles
     from . import gait_features as gf
+    from . import knee_loading as kl
     from .headless import Simulation
     from .run import summary_of
 
@@ -403,14 +399,16 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["knee"] = knee_terms(strides, s["fell"])
         if lock_weight:
             s["lock"] = lock_terms(params, a["q"], a["qd"], a["grf_y"], sim.weight, sim.body.anth.leg_length, s["fell"])
-        if loading_weight:
-            s["loading"] = loading_terms(params, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight, sim.body.kin,
-                                         s["fell"])
         if whip_weight:
             s["whip"] = whip_terms(params, strides, target_speed, s["fell"])
+        if loading_weight or landing_weight:   # how the stance knee is loaded, measured once for both terms
+            right = gf.right_strides(a["grf_y"], sim.dt, 3)
+            loading = kl.knee_loading(sim.body.kin, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight,
+                                      right) if right else None
+        if loading_weight:
+            s["loading"] = loading_terms(right, loading, s["fell"])
         if landing_weight:
-            s["landing"] = landing_terms(params, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight, sim.body.kin,
-                                         target_speed, s["fell"])
+            s["landing"] = landing_terms(params, a["q"], right, loading, target_speed, s["fell"])
     finally:
         sim.close()
     if s["diverged"]:

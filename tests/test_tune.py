@@ -488,3 +488,30 @@ def test_the_whip_term_prices_a_swing_knee_faster_than_a_human_s(normal_walking)
     cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, whip_weight=100.0)
     assert 0.6 < s["whip"]["swing_knee_whip"] < 0.8
     assert cost - base == pytest.approx(100.0 * s["whip"]["swing_knee_whip"])
+
+
+def test_the_strike_knee_term_prices_a_knee_that_lands_straight(normal_walking):
+    """strike_knee_terms: how far the right knee's flexion at heel strike lies outside the normative band at 0 %
+    of the cycle (5.6 to 11.2 deg at free speed), mean of the strides given. The default's knee reaches its lock
+    before the strike and lands straight or past it (docs/MODEL.md, Findings: the swing knee whips), so it
+    misses the band by about its lower edge. No stride or a fall misses it by NO_STRIDE_MISS; evaluate prices
+    it by strike_knee_weight."""
+    from scbw_body.kinematics import q_from_leg_angles
+    from scbw_bringup.report import normative_joint
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, strike_knee_terms
+
+    p = normal_walking
+    _, lo, hi, _ = normative_joint("knee", "Free")
+    assert 5.0 < lo[0] < 6.0 and 11.0 < hi[0] < 12.0
+    flexion = [lo[0] - 3.0, 0.5 * (lo[0] + hi[0]), hi[0] + 1.0]           # deg: below, inside, above the band
+    q = np.array([q_from_leg_angles(0.0, 0.9, 0.0, [[0.0, -np.radians(k), 0.2], [0.0, -0.3, -0.2]]) for k in flexion])
+    strides = [(i, i, i) for i in range(3)]                                  # (strike, toe-off, next strike)
+    assert strike_knee_terms(p, q, strides[:1], 1.2) == {"knee_at_strike_rad": pytest.approx(np.radians(3.0))}
+    assert strike_knee_terms(p, q, strides[1:2], 1.2) == {"knee_at_strike_rad": 0.0}
+    assert strike_knee_terms(p, q, strides, 1.2) == {"knee_at_strike_rad": pytest.approx(np.radians(4.0) / 3)}
+    assert strike_knee_terms(p, q, [], 1.2) == strike_knee_terms(p, q, strides, 1.2, fell=True) \
+        == {"knee_at_strike_rad": NO_STRIDE_MISS}
+    base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, strike_knee_weight=100.0)
+    assert np.radians(lo[0]) <= s["strike_knee"]["knee_at_strike_rad"] < np.radians(lo[0] + 4.0)
+    assert cost - base == pytest.approx(100.0 * s["strike_knee"]["knee_at_strike_rad"])

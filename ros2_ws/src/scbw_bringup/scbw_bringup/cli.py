@@ -81,6 +81,10 @@ TUNE_TERM_WEIGHTS = (
      "weight of the whip term (1 - the normative / the right knee's fastest extension in late swing, "
      "mean of the last three strides, 0 when it is no faster than a human's; a fall misses it by 1); "
      "0 = off"),
+    ("--strike-knee-weight", 0.0,
+     "weight of the strike-knee term (rad by which the right knee's flexion at heel strike lies outside "
+     "the normative band at 0 % of the cycle, 5.6-11.2 deg at free speed, mean of the last three strides; "
+     "a fall misses it by 1); 0 = off"),
 )
 
 

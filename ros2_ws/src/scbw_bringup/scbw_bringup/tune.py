@@ -198,16 +198,39 @@ def landing_terms(params: Params, q: np.ndarray, strides: list, loading: dict | 
     prices the landing that puts it there. A run that falls, or has no complete stride, misses each by
     NO_STRIDE_MISS. q: the run's (n, 9) coordinates; strides, loading: as for loading_terms."""
     from . import knee_loading as kl
-    from .report import clinical_angles, leg_length, normative_joint, speed_class
 
     if fell or not strides:
         return {"heel_rocker_miss": NO_STRIDE_MISS, "ankle_at_strike_rad": NO_STRIDE_MISS}
     heel = loading["heel_share"]
-    _, lo, hi, _ = normative_joint("ankle", speed_class(target_speed, leg_length(params)))
-    ankle = clinical_angles(q[[a for a, _, _ in strides]])[:, 0, 2]        # deg, at each strike
-    outside = np.maximum(lo[0] - ankle, 0.0) + np.maximum(ankle - hi[0], 0.0)
     return {"heel_rocker_miss": float(np.mean([kl.heel_rocker_miss(heel, st) for st in strides])),
-            "ankle_at_strike_rad": float(np.radians(np.mean(outside)))}
+            "ankle_at_strike_rad": outside_normative_at_strike(params, "ankle", q, strides, target_speed)}
+
+
+def outside_normative_at_strike(params: Params, joint: str, q: np.ndarray, strides: list, target_speed: float) -> float:
+    """Mean over strides (gait_features.right_strides: (strike, toe-off, next strike) sample indices) of how
+    far the right leg's clinical angle of joint ("ankle" or "knee", report.clinical_angles) at heel strike lies
+    outside the normative band at 0 % of the cycle (data/normative's joint_rotations_deg.csv, the speed class of
+    target_speed), rad."""
+    from .report import clinical_angles, leg_length, normative_joint, speed_class
+
+    column = {"knee": 1, "ankle": 2}[joint]
+    _, lo, hi, _ = normative_joint(joint, speed_class(target_speed, leg_length(params)))
+    angle = clinical_angles(q[[a for a, _, _ in strides]])[:, 0, column]     # deg, at each strike
+    outside = np.maximum(lo[0] - angle, 0.0) + np.maximum(angle - hi[0], 0.0)
+    return float(np.radians(np.mean(outside)))
+
+
+def strike_knee_terms(params: Params, q: np.ndarray, strides: list, target_speed: float, fell: bool = False) -> dict:
+    """How far the right knee at heel strike is from a human's (docs/MODEL.md, Findings: "The swing knee whips":
+    every fit's knee reaches its lock 7-9 % of a stride before the strike and lands straight or past it, where
+    the normative knee lands 5.6-11.2 deg flexed at free speed, the flexion a loading response starts from):
+    knee_at_strike_rad, the mean over the last three right strides of outside_normative_at_strike for the
+    knee. Where the whip term prices how fast the knee extends, this prices where the extension ends. A run
+    that falls, or has no complete stride, misses it by NO_STRIDE_MISS. q: the run's (n, 9) coordinates;
+    strides: gait_features.right_strides of the run."""
+    if fell or not strides:
+        return {"knee_at_strike_rad": NO_STRIDE_MISS}
+    return {"knee_at_strike_rad": outside_normative_at_strike(params, "knee", q, strides, target_speed)}
 
 
 def whip_terms(params: Params, strides: list[dict], target_speed: float, fell: bool = False) -> dict:
@@ -327,7 +350,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
              count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
              loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
-             falls_miss_features: bool = False) -> tuple[float, dict]:
+             strike_knee_weight: float = 0.0, falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -358,6 +381,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + landing_weight x the sum of landing_terms (the heel's missing share of the first load, and rad of
            the ankle at heel strike outside the normative band)
          + whip_weight x whip_terms (how much faster than a human's the swing knee extends into the strike)
+         + strike_knee_weight x strike_knee_terms (rad of the knee at heel strike outside the normative band)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -401,14 +425,17 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["lock"] = lock_terms(params, a["q"], a["qd"], a["grf_y"], sim.weight, sim.body.anth.leg_length, s["fell"])
         if whip_weight:
             s["whip"] = whip_terms(params, strides, target_speed, s["fell"])
-        if loading_weight or landing_weight:   # how the stance knee is loaded, measured once for both terms
+        if loading_weight or landing_weight or strike_knee_weight:   # the last three right strides, found once
             right = gf.right_strides(a["grf_y"], sim.dt, 3)
+        if loading_weight or landing_weight:   # how the stance knee is loaded, measured once for both terms
             loading = kl.knee_loading(sim.body.kin, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight,
                                       right) if right else None
         if loading_weight:
             s["loading"] = loading_terms(right, loading, s["fell"])
         if landing_weight:
             s["landing"] = landing_terms(params, a["q"], right, loading, target_speed, s["fell"])
+        if strike_knee_weight:
+            s["strike_knee"] = strike_knee_terms(params, a["q"], right, target_speed, s["fell"])
     finally:
         sim.close()
     if s["diverged"]:
@@ -424,7 +451,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
               ("normative", normative_weight), ("strike", strike_weight), ("propulsion_timing", propulsion_timing_weight),
               ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight),
               ("lock", lock_weight), ("loading", loading_weight), ("landing", landing_weight),
-              ("whip", whip_weight))
+              ("whip", whip_weight), ("strike_knee", strike_knee_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

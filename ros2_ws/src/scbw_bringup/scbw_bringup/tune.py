@@ -222,8 +222,9 @@ def outside_normative_at_strike(params: Params, joint: str, q: np.ndarray, strid
 
 def strike_knee_terms(params: Params, q: np.ndarray, strides: list, target_speed: float, fell: bool = False) -> dict:
     """How far the right knee at heel strike is from a human's (docs/MODEL.md, Findings: "The swing knee whips":
-    every fit's knee reaches its lock 7-9 % of a stride before the strike and lands straight or past it, where
-    the normative knee lands 5.6-11.2 deg flexed at free speed, the flexion a loading response starts from):
+    the default's knee reaches its lock 9 % of a stride before the strike and lands past straight, and
+    normal_walking_d5's reaches it 12 ms after, where the normative knee lands 5.6-11.2 deg flexed at free
+    speed, the flexion a loading response starts from):
     knee_at_strike_rad, the mean over the last three right strides of outside_normative_at_strike for the
     knee. Where the whip term prices how fast the knee extends, this prices where the extension ends. A run
     that falls, or has no complete stride, misses it by NO_STRIDE_MISS. q: the run's (n, 9) coordinates;

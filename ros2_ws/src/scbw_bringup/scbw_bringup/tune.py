@@ -211,11 +211,10 @@ def outside_normative_at_strike(params: Params, joint: str, q: np.ndarray, strid
     far the right leg's clinical angle of joint ("ankle" or "knee", report.clinical_angles) at heel strike lies
     outside the normative band at 0 % of the cycle (data/normative's joint_rotations_deg.csv, the speed class of
     target_speed), rad."""
-    from .report import clinical_angles, leg_length, normative_joint, speed_class
+    from .report import JOINTS, clinical_angles, leg_length, normative_joint, speed_class
 
-    column = {"knee": 1, "ankle": 2}[joint]
     _, lo, hi, _ = normative_joint(joint, speed_class(target_speed, leg_length(params)))
-    angle = clinical_angles(q[[a for a, _, _ in strides]])[:, 0, column]     # deg, at each strike
+    angle = clinical_angles(q[[a for a, _, _ in strides]])[:, 0, JOINTS.index(joint)]   # deg, at each strike
     outside = np.maximum(lo[0] - angle, 0.0) + np.maximum(angle - hi[0], 0.0)
     return float(np.radians(np.mean(outside)))
 

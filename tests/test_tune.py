@@ -317,18 +317,40 @@ def test_with_falls_miss_features_a_fall_earns_no_feature_credit(normal_walking)
     assert c_strict - c == pytest.approx(100.0 * sum(NO_STRIDE_MISS - v for v in s["features"].values()))
 
 
-def test_a_candidate_whose_cost_is_not_a_number_ranks_as_diverged(normal_walking, monkeypatch):
+def test_a_candidate_whose_cost_is_not_a_number_ranks_last(normal_walking, monkeypatch):
     """CMA-ES ranks costs; a NaN (e.g. from a feature of an empty stance) must not rank anywhere:
-    evaluate() and, as a backstop, the worker give it DIVERGED_COST."""
+    evaluate() and, as a backstop, the worker give it BROKEN_COST."""
     from scbw_bringup import tune
 
     monkeypatch.setattr(tune, "feature_terms", lambda *a: {"push_off_valley": float("nan")})
     cost, s = tune.evaluate(normal_walking, 0.3, 1.2, feature_weight=1.0)
-    assert cost == tune.DIVERGED_COST and "nan" in s["error"] and not s["fell"]
-    assert tune.evaluate(normal_walking, 0.3, 1.2)[0] < tune.DIVERGED_COST      # without the NaN term
+    assert cost == tune.BROKEN_COST and "nan" in s["error"] and not s["fell"]
+    assert tune.evaluate(normal_walking, 0.3, 1.2)[0] < tune.BROKEN_COST      # without the NaN term
     monkeypatch.setattr(tune, "evaluate_robust", lambda *a, **k: (float("nan"), {"fell": False}))
     cost, s = tune._worker((normal_walking, {}, 0.1, 1.2, False, 0.0, {}))
-    assert cost == tune.DIVERGED_COST and "nan" in s["error"]
+    assert cost == tune.BROKEN_COST and "nan" in s["error"]
+
+
+def test_a_run_that_diverges_costs_its_fall_and_more(normal_walking, monkeypatch):
+    """A knee lock 1000 x as stiff (K_k 5e6 Nm/rad) blows up at dt = 0.5 ms within 0.3 s (C18). With
+    stage 68's heavy terms a plain fall costs more than 1e4, the flat cost a divergence had until
+    2026-12-20, which CMA-ES then ranked above every fall. Now it costs what it would as a fall, plus
+    DIVERGED_PENALTY, and so more than a body that falls later without blowing up."""
+    from scbw_bringup import run, tune
+
+    heavy = dict(feature_weight=2000.0, count_weight=300.0, lock_weight=5000.0, knee_weight=2000.0,
+                 falls_miss_features=True)
+    collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
+    fall, s = tune.evaluate(collapsing, 3.0, 1.2, **heavy)
+    assert s["fell"] and not s["diverged"] and fall > 1e4
+    wild = normal_walking.with_values({"knee_lock.K_k": 5e6}, origin="test")
+    blown, s = tune.evaluate(wild, 3.0, 1.2, **heavy)
+    assert s["fell"] and s["diverged"] and s["fall_time_s"] < 0.3
+    assert blown > fall
+    real = run.summary_of
+    monkeypatch.setattr(run, "summary_of", lambda *a: dict(real(*a), diverged=False))
+    as_fall, s = tune.evaluate(wild, 3.0, 1.2, **heavy)
+    assert s["fell"] and blown == pytest.approx(as_fall + tune.DIVERGED_PENALTY)
     monkeypatch.setattr(tune, "evaluate_robust", lambda *a, **k: (12.5, {"fell": False}))
     assert tune._worker((normal_walking, {}, 0.1, 1.2, False, 0.0, {}))[0] == 12.5
 

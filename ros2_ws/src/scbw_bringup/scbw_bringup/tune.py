@@ -21,7 +21,8 @@ from scbw_core.params import Params
 KNEE_STANCE_MAX = 0.35       # rad: normative stance knee flexion peaks near 20 deg (data/normative)
 TRUNK_PITCH_MAX = 0.15       # rad: an upright trunk leans less than ~9 deg
 LIMIT_MARGIN = 0.035         # rad: within 2 deg of the ankle range limit (A1) counts as resting on it
-DIVERGED_COST = 1e4          # a run that blew up numerically
+DIVERGED_PENALTY = 1e4       # added to the cost a run that blew up numerically has as a fall: it ranks below that fall
+BROKEN_COST = 1e6            # a candidate whose cost cannot be computed (an exception, a NaN): below every run
 RMS_CAP_DEG = 30.0           # deg: the limit-cycle RMS counts up to this (a gait with no repeating stride)
 NO_STRIDE_MISS = 1.0         # each feature and normative term of a run without a complete right stride
 LOOP_TEST_S = 15.0           # s: the ablation runs of loop_terms (tests/test_gait.py's walk)
@@ -386,6 +387,9 @@ def evaluate(params: Params, duration: float, target_speed: float,
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
     good-looking strides can cost less than a walk that misses a feature by much).
+    A run that blew up numerically (docs/MODEL.md, C18) is priced as the fall it also is, plus
+    DIVERGED_PENALTY, so it ranks below that fall (until 2026-12-20 it cost DIVERGED_COST = 1e4 flat,
+    less than a fall once the term weights were heavy); a cost that is not a number is BROKEN_COST.
     """
     from scbw_body.kinematics import leg_angles
     from . import gait_features as gf
@@ -438,8 +442,6 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["strike_knee"] = strike_knee_terms(params, a["q"], right, target_speed, s["fell"])
     finally:
         sim.close()
-    if s["diverged"]:
-        return DIVERGED_COST, s
     t_end = s["fall_time_s"] if s["fell"] else duration
     walked = min(max(s["distance_m"], 0.0), 2.0 * target_speed * t_end)   # a diverging run earns nothing
     cost = 10.0 * max(target_speed * duration - walked, 0.0) + 10.0 * (duration - t_end)
@@ -466,8 +468,10 @@ def evaluate(params: Params, duration: float, target_speed: float,
         T_PG = 1.0 / params.pattern_generator.f_PG
         cost += 10.0 if period is None else 10.0 * min(abs(period - T_PG) / T_PG, 1.0)
         cost += 0.0 if s["strikes_alternate"] else 10.0
+    if s["diverged"]:   # it fell (sim.fell): priced as that fall, and below it
+        cost += DIVERGED_PENALTY
     if not math.isfinite(cost):   # CMA-ES ranks costs: a NaN would rank anywhere, and max() of dt_halving drops it
-        return DIVERGED_COST, dict(s, error=f"cost {cost}")
+        return BROKEN_COST, dict(s, error=f"cost {cost}")
     return cost, s
 
 
@@ -500,7 +504,7 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     runs = []
     for p in perturbed_starts(params, start_perturbation):
         cost, s = evaluate(p, duration, target_speed, **weights)
-        if dt_halving and cost < DIVERGED_COST:
+        if dt_halving and not s.get("diverged") and cost < BROKEN_COST:
             half = p.with_values({"simulation.dt": p.simulation.dt / 2.0}, origin="tuning candidate at dt/2")
             cost2, s2 = evaluate(half, duration, target_speed, **weights)
             s = dict(s, dt_half=s2)
@@ -511,7 +515,7 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
         s = dict(s, cost_nominal_start=cost,
                  perturbed_starts=[{"cost": c, "fall_time_s": x["fall_time_s"]} for c, x in runs[1:]])
         cost = sum(c for c, _ in runs) / len(runs)
-    if loop_weight and cost < DIVERGED_COST:
+    if loop_weight and not any(x.get("diverged") for _, x in runs) and cost < BROKEN_COST:
         s = dict(s, loops=loop_terms(params, duration))
         cost += loop_weight * sum(s["loops"].values())
     return cost, s
@@ -523,9 +527,9 @@ def _worker(args):
         cost, s = evaluate_robust(params.with_values(changes, origin="tuning candidate"), duration, target, dt_halving,
                                   start_perturbation, **weights)
     except Exception as exc:  # a candidate that breaks the simulation is simply a bad candidate
-        return 1e6, {"error": repr(exc)}
+        return BROKEN_COST, {"error": repr(exc)}
     if not math.isfinite(cost):   # a backstop to evaluate()'s own check
-        return DIVERGED_COST, dict(s, error=f"cost {cost}")
+        return BROKEN_COST, dict(s, error=f"cost {cost}")
     return cost, s
 
 

@@ -85,3 +85,51 @@ def test_loaded_foot_of_the_body_holds_and_slips(params):
             assert moved[factor] == pytest.approx(push[:2, 0].sum() / (2 * params.ground.K_gx), rel=0.1)
             assert still < 1e-4
     assert moved[1.5] > 0.2, moved                                    # sliding on kinetic friction
+
+
+def landing_ring(body, params, v_down: float, seconds: float = 0.3):
+    """The body, both legs straight, trunk upright and both feet flat just above the ground, lands
+    at v_down m/s with its muscles unactivated: (the first peak of the total vertical reaction (BW),
+    the time from that peak to the trough after it (s), that trough (BW))."""
+    from scbw_body.kinematics import q_from_leg_angles
+
+    sole = -body.kin.anth.foot.heel[1]
+    q = q_from_leg_angles(0.0, sole + body.kin.L_sh + body.kin.L_th + 1e-4, 0.0, np.zeros((2, 3)))
+    body.body.reset(q, [0.0, -v_down] + [0.0] * 7)
+    dt = params.simulation.dt
+    s = body.advance(np.zeros((int(seconds / dt), 2, 9)))
+    fy = s.grf_y.sum(axis=1) / (body.anth.total_mass * G)
+    k_peak = int(np.argmax(fy[:int(0.1 / dt)]))
+    k_trough = k_peak + int(np.argmax(np.diff(fy[k_peak:]) > 0))     # the first minimum after the peak
+    return fy[k_peak], (k_trough - k_peak) * dt, fy[k_trough]
+
+
+def test_a_straight_legged_landing_rings_on_the_ground_springs(normal_walking):
+    """Eq. 29 makes each contact point a spring K_gy and damper B_gy; with both feet flat the body's
+    mass M sits on four of them, an underdamped oscillator (zeta = 4 B_gy / (2 sqrt(4 K_gy M)), 0.32
+    with Appendix B's values) whose force falls from its peak to its trough in half a damped period,
+    pi / omega_d (86 ms), and stiffer ground shortens it as 1 / sqrt(K_gy). The body made rigid lands
+    that way to within 1 % (0.3 %). With its joints free and the walking scenario's muscles passive, a
+    straight-legged landing still does, to within 10 % (6-8 % slower: the joints give a little in
+    series with the ground) (docs/MODEL.md, Findings: "The vertical humps are the body ringing on the
+    ground")."""
+    from conftest import locked_body
+    from scbw_body.body_model import BodyModel
+    from scbw_body.kinematics import q_from_leg_angles
+
+    g = normal_walking.ground
+    for K_gy, B_gy in ((g.K_gy, g.B_gy), (2 * g.K_gy, np.sqrt(2) * g.B_gy)):     # zeta kept
+        p = normal_walking.with_values({"ground.K_gy": K_gy, "ground.B_gy": B_gy})
+        rigid = locked_body(p, [0, 1], q_from_leg_angles(0.0, 1.0, 0.0, np.zeros((2, 3))))
+        free = BodyModel(p)
+        M = rigid.anth.total_mass
+        zeta = 4 * B_gy / (2 * np.sqrt(4 * K_gy * M))
+        half_period = np.pi / (np.sqrt(4 * K_gy / M) * np.sqrt(1 - zeta ** 2))
+        try:
+            for body, tol in ((rigid, 0.01), (free, 0.10)):
+                peak, fall, trough = landing_ring(body, p, v_down=0.3)
+                assert fall == pytest.approx(half_period, rel=tol), (K_gy, body is rigid)
+                assert peak > 1.5 and trough < 0.8, (peak, trough)      # an impact, then most of it springs back
+        finally:
+            rigid.close()
+            free.close()

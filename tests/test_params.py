@@ -106,6 +106,21 @@ def test_cli_rejects_bad_command_line_values(args, fragment):
     assert proc.returncode == 2
 
 
+def test_every_command_prints_its_help():
+    """Each command's --help is formatted by argparse, which reads a lone % in a help text as a format
+    (until 2026-12-20 `scbw tune --help` ended in a TypeError traceback)."""
+    import argparse
+
+    from scbw_bringup.cli import build_parser
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    assert {"run", "bench", "pulse", "replay", "report", "tune", "sweep", "stability"} <= set(commands)
+    assert "scbw" in parser.format_help()
+    for name, sub in commands.items():
+        assert sub.format_help().startswith("usage: scbw " + name), name
+
+
 def test_cli_unknown_scenario():
     proc = run_cli("run", "no_such_scenario", "--headless", timeout=120)
     assert_clean_failure(proc, "unknown scenario 'no_such_scenario'", "normal_walking")

@@ -83,7 +83,7 @@ TUNE_TERM_WEIGHTS = (
      "0 = off"),
     ("--strike-knee-weight", 0.0,
      "weight of the strike-knee term (rad by which the right knee's flexion at heel strike lies outside "
-     "the normative band at 0 % of the cycle, 5.6-11.2 deg at free speed, mean of the last three strides; "
+     "the normative band at 0 %% of the cycle, 5.6-11.2 deg at free speed, mean of the last three strides; "
      "a fall misses it by 1); 0 = off"),
 )
 

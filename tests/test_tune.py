@@ -537,3 +537,34 @@ def test_the_strike_knee_term_prices_a_knee_that_lands_straight(normal_walking):
     cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, strike_knee_weight=100.0)
     assert np.radians(lo[0]) <= s["strike_knee"]["knee_at_strike_rad"] < np.radians(lo[0] + 4.0)
     assert cost - base == pytest.approx(100.0 * s["strike_knee"]["knee_at_strike_rad"])
+
+
+def test_the_support_term_prices_a_body_that_comes_off_the_ground(normal_walking):
+    """support_terms: how far both feet's vertical reaction drops, between the right heel strike and the
+    middle of the stride, below support_floor_bw, the least a human's stance leg carries in single support
+    (the normative band's lower edge, 0.70 BW at 28 % of the cycle at free speed). The default rings on the
+    ground's springs and nearly leaves it 94 ms after the impact (docs/MODEL.md, Findings: "The vertical humps
+    are the body ringing on the ground"). No stride or a fall misses it by NO_STRIDE_MISS; evaluate prices it
+    by support_weight."""
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, support_floor_bw, support_terms
+
+    p = normal_walking
+    floor = support_floor_bw(p, 1.2)
+    assert 0.69 < floor < 0.71
+    w, n = 800.0, 2000                                  # N; samples of a made-up record, strides of 1000
+    grf = np.zeros((n, 4))
+    grf[:, 0] = w                                        # the right heel carries the body throughout...
+    grf[200:300, 0] = 0.3 * w                            # ...but 0.3 BW for 50 ms in the first stride's first half
+    grf[1700:1800, 0] = 0.0                              # and nothing in the second stride's second half (not looked at)
+    strides = [(0, 600, 1000), (1000, 1600, 2000)]
+    assert support_terms(p, grf, w, strides[:1], 1.2) == {"support_shortfall_bw": pytest.approx(floor - 0.3)}
+    assert support_terms(p, grf, w, strides[1:], 1.2) == {"support_shortfall_bw": 0.0}
+    assert support_terms(p, grf, w, strides, 1.2) == {"support_shortfall_bw": pytest.approx(0.5 * (floor - 0.3))}
+    grf[:, 2] = 0.5 * w                                  # the left foot's share counts too
+    assert support_terms(p, grf, w, strides[:1], 1.2) == {"support_shortfall_bw": 0.0}
+    assert support_terms(p, grf, w, [], 1.2) == support_terms(p, grf, w, strides, 1.2, fell=True) \
+        == {"support_shortfall_bw": NO_STRIDE_MISS}
+    base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, support_weight=100.0)
+    assert 0.6 < s["support"]["support_shortfall_bw"] < floor           # down to 0.05 BW: the ring's trough
+    assert cost - base == pytest.approx(100.0 * s["support"]["support_shortfall_bw"])

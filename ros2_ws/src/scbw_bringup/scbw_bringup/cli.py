@@ -85,6 +85,10 @@ TUNE_TERM_WEIGHTS = (
      "weight of the strike-knee term (rad by which the right knee's flexion at heel strike lies outside "
      "the normative band at 0 %% of the cycle, 5.6-11.2 deg at free speed, mean of the last three strides; "
      "a fall misses it by 1); 0 = off"),
+    ("--support-weight", 0.0,
+     "weight of the support term (BW by which both feet's vertical reaction drops, between the right heel "
+     "strike and the middle of the stride, below the least a human's stance leg carries, 0.70 BW at free "
+     "speed; mean of the last three strides; a fall misses it by 1); 0 = off"),
 )
 
 

@@ -31,6 +31,13 @@ EXTRA_PEAK_MISS = 0.1          # BW-equivalent miss per vertical peak more or fe
 FEATURES = ("vgrf_two_peaks", "braking_then_propulsion", "push_off_valley", "early_stance_knee", "swing_knee")
 
 
+def moving_average(y: np.ndarray, dt: float) -> np.ndarray:
+    """y (samples dt s apart) averaged over VGRF_SMOOTH_S, centred, the same length: what the ground
+    reactions are read through, past the contact model's ripple."""
+    width = max(1, int(round(VGRF_SMOOTH_S / dt)))
+    return np.convolve(y, np.ones(width) / width, mode="same")
+
+
 def right_strides(grf_y: np.ndarray, dt: float, last: int = 3) -> list[tuple[int, int, int]]:
     """The last `last` right strides as sample indices (heel strike, toe-off, next heel strike);
     a stride counts only when the foot leaves the ground once between the two strikes."""
@@ -91,12 +98,10 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     whips")."""
     a0, off, a1 = stride
     fy = Fy[a0:off]
-    width = max(1, int(round(VGRF_SMOOTH_S / dt)))
-    moving_average = lambda y: np.convolve(y, np.ones(width) / width, mode="same")   # the contact model's ripple
-    smooth = moving_average(fy)
+    smooth = moving_average(fy, dt)
     fx = Fx[a0:off]
     n = len(fx)
-    onset, peak = propulsion_timing(moving_average(fx))
+    onset, peak = propulsion_timing(moving_average(fx, dt))
     ank = ankle[a0:a1]
     k_min = int(np.argmin(ank))
     window = int(PUSH_OFF_TIMING * (a1 - a0))        # samples either side of toe-off

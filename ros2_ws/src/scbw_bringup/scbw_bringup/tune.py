@@ -25,6 +25,7 @@ DIVERGED_PENALTY = 1e4       # added to the cost a run that blew up numerically 
 BROKEN_COST = 1e6            # a candidate whose cost cannot be computed (an exception, a NaN): below every run
 RMS_CAP_DEG = 30.0           # deg: the limit-cycle RMS counts up to this (a gait with no repeating stride)
 NO_STRIDE_MISS = 1.0         # each feature and normative term of a run without a complete right stride
+SUPPORT_FRACTION = 0.5       # of the stride: support_terms looks from the right heel strike to the left one's (normative 50 %)
 LOOP_TEST_S = 15.0           # s: the ablation runs of loop_terms (tests/test_gait.py's walk)
 LOOP_KEYS = ("cerebrocerebellum.output_scale", "vestibulospinal.output_scale")   # u_d, u_ves (Eq. 25)
 
@@ -234,6 +235,41 @@ def strike_knee_terms(params: Params, q: np.ndarray, strides: list, target_speed
     return {"knee_at_strike_rad": outside_normative_at_strike(params, "knee", q, strides, target_speed)}
 
 
+def support_floor_bw(params: Params, target_speed: float) -> float:
+    """The least vertical reaction a human's leg carries in single support (BW): the lower edge of the normative
+    band of one foot's vertical ground reaction at its lowest between the opposite foot's off and its contact
+    (data/normative, ground_reaction_forces.csv and cycle_events.csv, the speed class of target_speed; 0.70 BW
+    at 28 % of the cycle at free speed). Over that span one foot carries all of the body's weight."""
+    from .report import cycle_events, leg_length, normative_band, speed_class
+
+    speed = speed_class(target_speed, leg_length(params))
+    events = cycle_events(speed)
+    pct, lo, _, _ = normative_band("ground_reaction_forces.csv", "Vertical", speed)
+    span = (pct >= 100.0 * events["Opposite Foot Off [% cycle]"]) & (pct <= 100.0 * events["Opposite Foot Contact [% cycle]"])
+    return float(lo[span].min())
+
+
+def support_terms(params: Params, grf_y: np.ndarray, weight: float, strides: list, target_speed: float,
+                  fell: bool = False) -> dict:
+    """How far the body comes off the ground between the right heel strike and the stride's middle
+    (docs/MODEL.md, Findings: "The vertical humps are the body ringing on the ground": the straight leg
+    lands as a strut, and 94-101 ms after the impact both feet together carry 0.05-0.07 BW, where a human's
+    one stance foot carries at least 0.70 BW): support_shortfall_bw, the mean over the last three right
+    strides of max(0, support_floor_bw - the least vertical reaction of both feet between the strike and
+    SUPPORT_FRACTION of the stride (BW; gait_features.moving_average, past the contact model's ripple)).
+    0 for a leg that takes the weight and keeps it, as a human's does; 0.64 for the default (10 s). A run that falls, or has no complete stride, misses it by NO_STRIDE_MISS. grf_y: (n, 4) vertical
+    reactions of [R heel, R toe, L heel, L toe] (N); weight: body weight (N); strides:
+    gait_features.right_strides of the run."""
+    from .gait_features import moving_average
+
+    if fell or not strides:
+        return {"support_shortfall_bw": NO_STRIDE_MISS}
+    floor = support_floor_bw(params, target_speed)
+    both = moving_average(grf_y.sum(axis=1) / weight, params.simulation.dt)
+    least = [both[a0:a0 + max(1, int(SUPPORT_FRACTION * (a1 - a0)))].min() for a0, _, a1 in strides]
+    return {"support_shortfall_bw": float(np.mean(np.maximum(floor - np.array(least), 0.0)))}
+
+
 def whip_terms(params: Params, strides: list[dict], target_speed: float, fell: bool = False) -> dict:
     """How much faster than a human's the swing knee extends into the strike (docs/MODEL.md, Findings:
     "The swing knee whips": the default's knee extends three times as fast as the normative one's, into its
@@ -351,7 +387,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
              propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
              count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
              loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
-             strike_knee_weight: float = 0.0, falls_miss_features: bool = False) -> tuple[float, dict]:
+             strike_knee_weight: float = 0.0, support_weight: float = 0.0,
+             falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -383,6 +420,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
            the ankle at heel strike outside the normative band)
          + whip_weight x whip_terms (how much faster than a human's the swing knee extends into the strike)
          + strike_knee_weight x strike_knee_terms (rad of the knee at heel strike outside the normative band)
+         + support_weight x support_terms (BW by which both feet's vertical reaction drops, in the first half
+           of the right stride, below the least a human's stance leg carries)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -429,7 +468,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["lock"] = lock_terms(params, a["q"], a["qd"], a["grf_y"], sim.weight, sim.body.anth.leg_length, s["fell"])
         if whip_weight:
             s["whip"] = whip_terms(params, strides, target_speed, s["fell"])
-        if loading_weight or landing_weight or strike_knee_weight:   # the last three right strides, found once
+        if loading_weight or landing_weight or strike_knee_weight or support_weight:   # the last three right strides, found once
             right = gf.right_strides(a["grf_y"], sim.dt, 3)
         if loading_weight or landing_weight:   # how the stance knee is loaded, measured once for both terms
             loading = kl.knee_loading(sim.body.kin, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight,
@@ -440,6 +479,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["landing"] = landing_terms(params, a["q"], right, loading, target_speed, s["fell"])
         if strike_knee_weight:
             s["strike_knee"] = strike_knee_terms(params, a["q"], right, target_speed, s["fell"])
+        if support_weight:
+            s["support"] = support_terms(params, a["grf_y"], sim.weight, right, target_speed, s["fell"])
     finally:
         sim.close()
     t_end = s["fall_time_s"] if s["fell"] else duration
@@ -453,7 +494,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
               ("normative", normative_weight), ("strike", strike_weight), ("propulsion_timing", propulsion_timing_weight),
               ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight),
               ("lock", lock_weight), ("loading", loading_weight), ("landing", landing_weight),
-              ("whip", whip_weight), ("strike_knee", strike_knee_weight))
+              ("whip", whip_weight), ("strike_knee", strike_knee_weight), ("support", support_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

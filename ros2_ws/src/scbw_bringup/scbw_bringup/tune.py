@@ -257,9 +257,10 @@ def support_terms(params: Params, grf_y: np.ndarray, weight: float, strides: lis
     one stance foot carries at least 0.70 BW): support_shortfall_bw, the mean over the last three right
     strides of max(0, support_floor_bw - the least vertical reaction of both feet between the strike and
     SUPPORT_FRACTION of the stride (BW; gait_features.moving_average, past the contact model's ripple)).
-    0 for a leg that takes the weight and keeps it, as a human's does; 0.64 for the default (10 s). A run that falls, or has no complete stride, misses it by NO_STRIDE_MISS. grf_y: (n, 4) vertical
-    reactions of [R heel, R toe, L heel, L toe] (N); weight: body weight (N); strides:
-    gait_features.right_strides of the run."""
+    0 for a leg that takes the weight and keeps it, as a human's does; 0.64 for the default (10 s). A run
+    that falls, or has no complete stride, misses it by NO_STRIDE_MISS. grf_y: (n, 4) vertical reactions
+    of [R heel, R toe, L heel, L toe] (N); weight: body weight (N); strides: gait_features.right_strides
+    of the run."""
     from .gait_features import moving_average
 
     if fell or not strides:

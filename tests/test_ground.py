@@ -98,7 +98,7 @@ def landing_ring(body, params, v_down: float, seconds: float = 0.3):
     body.body.reset(q, [0.0, -v_down] + [0.0] * 7)
     dt = params.simulation.dt
     s = body.advance(np.zeros((int(seconds / dt), 2, 9)))
-    fy = s.grf_y.sum(axis=1) / (body.anth.total_mass * G)
+    fy = s.grf_y.sum(axis=1) / (body.anth.total_mass * params.simulation.gravity)
     k_peak = int(np.argmax(fy[:int(0.1 / dt)]))
     k_trough = k_peak + int(np.argmax(np.diff(fy[k_peak:]) > 0))     # the first minimum after the peak
     return fy[k_peak], (k_trough - k_peak) * dt, fy[k_trough]

@@ -541,16 +541,17 @@ def test_the_strike_knee_term_prices_a_knee_that_lands_straight(normal_walking):
 
 def test_the_support_term_prices_a_body_that_comes_off_the_ground(normal_walking):
     """support_terms: how far both feet's vertical reaction drops, between the right heel strike and the
-    middle of the stride, below support_floor_bw, the least a human's stance leg carries in single support
-    (the normative band's lower edge, 0.70 BW at 28 % of the cycle at free speed). The default rings on the
+    middle of the stride (the normative opposite foot's contact), below the least a human's stance leg carries
+    in single support (normative_single_support: the normative band's lower edge, 0.70 BW at 28 % of the cycle
+    at free speed). The default rings on the
     ground's springs and nearly leaves it 94 ms after the impact (docs/MODEL.md, Findings: "The vertical humps
     are the body ringing on the ground"). No stride or a fall misses it by NO_STRIDE_MISS; evaluate prices it
     by support_weight."""
-    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, support_floor_bw, support_terms
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, normative_single_support, support_terms
 
     p = normal_walking
-    floor = support_floor_bw(p, 1.2)
-    assert 0.69 < floor < 0.71
+    floor, contact = normative_single_support(p, 1.2)
+    assert 0.69 < floor < 0.71 and contact == 0.5
     w, n = 800.0, 2000                                  # N; samples of a made-up record, strides of 1000
     grf = np.zeros((n, 4))
     grf[:, 0] = w                                        # the right heel carries the body throughout...

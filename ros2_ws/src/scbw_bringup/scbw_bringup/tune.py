@@ -25,7 +25,6 @@ DIVERGED_PENALTY = 1e4       # added to the cost a run that blew up numerically 
 BROKEN_COST = 1e6            # a candidate whose cost cannot be computed (an exception, a NaN): below every run
 RMS_CAP_DEG = 30.0           # deg: the limit-cycle RMS counts up to this (a gait with no repeating stride)
 NO_STRIDE_MISS = 1.0         # each feature and normative term of a run without a complete right stride
-SUPPORT_FRACTION = 0.5       # of the stride: support_terms looks from the right heel strike to the left one's (normative 50 %)
 LOOP_TEST_S = 15.0           # s: the ablation runs of loop_terms (tests/test_gait.py's walk)
 LOOP_KEYS = ("cerebrocerebellum.output_scale", "vestibulospinal.output_scale")   # u_d, u_ves (Eq. 25)
 
@@ -235,18 +234,19 @@ def strike_knee_terms(params: Params, q: np.ndarray, strides: list, target_speed
     return {"knee_at_strike_rad": outside_normative_at_strike(params, "knee", q, strides, target_speed)}
 
 
-def support_floor_bw(params: Params, target_speed: float) -> float:
-    """The least vertical reaction a human's leg carries in single support (BW): the lower edge of the normative
-    band of one foot's vertical ground reaction at its lowest between the opposite foot's off and its contact
-    (data/normative, ground_reaction_forces.csv and cycle_events.csv, the speed class of target_speed; 0.70 BW
-    at 28 % of the cycle at free speed). Over that span one foot carries all of the body's weight."""
+def normative_single_support(params: Params, target_speed: float) -> tuple[float, float]:
+    """(floor, contact): the least vertical reaction a human's leg carries in single support (BW),
+    the lower edge of the normative band of one foot's vertical ground reaction at its lowest between the
+    opposite foot's off and its contact, and that contact as a fraction of the cycle (data/normative,
+    ground_reaction_forces.csv and cycle_events.csv, the speed class of target_speed; 0.70 BW at 28 % of the
+    cycle and 0.50 at free speed). Over that span one foot carries all of the body's weight."""
     from .report import cycle_events, leg_length, normative_band, speed_class
 
     speed = speed_class(target_speed, leg_length(params))
     events = cycle_events(speed)
+    off, contact = events["Opposite Foot Off [% cycle]"], events["Opposite Foot Contact [% cycle]"]
     pct, lo, _, _ = normative_band("ground_reaction_forces.csv", "Vertical", speed)
-    span = (pct >= 100.0 * events["Opposite Foot Off [% cycle]"]) & (pct <= 100.0 * events["Opposite Foot Contact [% cycle]"])
-    return float(lo[span].min())
+    return float(lo[(pct >= 100.0 * off) & (pct <= 100.0 * contact)].min()), contact
 
 
 def support_terms(params: Params, grf_y: np.ndarray, weight: float, strides: list, target_speed: float,
@@ -255,8 +255,9 @@ def support_terms(params: Params, grf_y: np.ndarray, weight: float, strides: lis
     (docs/MODEL.md, Findings: "The vertical humps are the body ringing on the ground": the straight leg
     lands as a strut, and 94-101 ms after the impact both feet together carry 0.05-0.07 BW, where a human's
     one stance foot carries at least 0.70 BW): support_shortfall_bw, the mean over the last three right
-    strides of max(0, support_floor_bw - the least vertical reaction of both feet between the strike and
-    SUPPORT_FRACTION of the stride (BW; gait_features.moving_average, past the contact model's ripple)).
+    strides of max(0, the floor - the least vertical reaction of both feet between the strike and
+    the normative opposite foot's contact, as a fraction of the stride (normative_single_support; BW;
+    gait_features.moving_average, past the contact model's ripple)).
     0 for a leg that takes the weight and keeps it, as a human's does; 0.64 for the default (10 s). A run
     that falls, or has no complete stride, misses it by NO_STRIDE_MISS. grf_y: (n, 4) vertical reactions
     of [R heel, R toe, L heel, L toe] (N); weight: body weight (N); strides: gait_features.right_strides
@@ -265,9 +266,9 @@ def support_terms(params: Params, grf_y: np.ndarray, weight: float, strides: lis
 
     if fell or not strides:
         return {"support_shortfall_bw": NO_STRIDE_MISS}
-    floor = support_floor_bw(params, target_speed)
+    floor, contact = normative_single_support(params, target_speed)
     both = moving_average(grf_y.sum(axis=1) / weight, params.simulation.dt)
-    least = [both[a0:a0 + max(1, int(SUPPORT_FRACTION * (a1 - a0)))].min() for a0, _, a1 in strides]
+    least = [both[a0:a0 + max(1, int(contact * (a1 - a0)))].min() for a0, _, a1 in strides]
     return {"support_shortfall_bw": float(np.mean(np.maximum(floor - np.array(least), 0.0)))}
 
 

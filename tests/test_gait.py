@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scbw_bringup import gait_features as gf
+from scbw_bringup import gait, gait_features as gf
 from scbw_bringup.headless import Simulation
 from scbw_bringup.run import summary_of
 from scbw_body.kinematics import leg_angles
@@ -48,6 +48,28 @@ def test_peaks_counts_prominent_maxima_only():
     ripple = two + 0.01 * np.sin(2 * np.pi * 40 * x)             # ripple below the prominence
     assert len(gf.peaks(ripple, 0.05)) == 2
     assert gf.peaks(np.exp(-((x - 0.5) / 0.2) ** 2), 0.05) == [100]
+
+
+def test_a_heel_strike_is_the_first_heel_contact_after_a_swing():
+    """gait.foot_strikes (choice C24) on made-up contact signals, 1-ms samples: strikes at the heel's
+    landings after 0.4-s swings only. A heel that lifts for 0.15 s in stance while the toe carries the
+    foot and lands again is not a strike (stage 70's best does that every other stride; read as a strike
+    it gave a 0.52-s stride measured from mid-stance); a swing foot that scuffs the ground 0.09 s after
+    toe-off and lands 0.09 s later strikes when it lands, not at the scuff; the foot's first landing
+    after less than a swing at the start (the leading leg, App. C.1) is not a strike."""
+    dt = 0.001
+    heel, foot = np.zeros(4000, bool), np.zeros(4000, bool)
+    heel[50:600] = foot[50:700] = True                              # the first landing: 0.05 s in
+    heel[1100:1300] = heel[1450:1700] = foot[1100:1800] = True      # a stance whose heel lifts 0.15 s
+    foot[1890:1892] = heel[1890:1892] = True                        # a scuff 0.09 s after toe-off
+    heel[1982:2500] = foot[1982:2600] = True                        # landing 0.09 s after the scuff
+    heel[3000:3500] = foot[3000:3600] = True
+    strikes = gait.foot_strikes(heel, foot, dt)
+    assert strikes.tolist() == [1100, 1982, 3000]
+    assert gait.foot_strikes(heel, heel, dt).tolist() == [1100, 1450, 1890, 3000]   # the heel alone: the old reading
+    offs = gait.foot_offs(foot, dt)
+    assert offs.tolist() == [700, 2600, 3600]
+    assert gait.complete_strides(strikes, offs) == [(1982, 2600, 3000)]
 
 
 def test_vertical_ground_reaction_has_two_peaks_per_stance(walk):

@@ -3,27 +3,41 @@ from __future__ import annotations
 
 import numpy as np
 
-# A heel strike is a rising edge of the heel's contact (F_gy^heel > 0) after the heel was off
-# the ground for at least this long; shorter lifts (a heel bouncing on the ground) are not
-# new steps. A toe-off is the foot's last contact (R_t of Eq. 12 falling) before such a swing.
+# A heel strike is the heel's first contact (F_gy^heel > 0 rising) once the foot has swung: been off the
+# ground (R_t of Eq. 12 at 0) for at least this long in all since the last strike, with no contact of that
+# length in between. A heel that lifts in stance and lands again while the toe carries the foot, a heel
+# bouncing on the ground, or a swing foot scuffing it, is not a new step. A toe-off is the foot's last
+# contact (R_t falling) before at least this long off the ground.
 MIN_SWING_S = 0.1
 
 
-def foot_strikes(contact: np.ndarray, dt: float, min_swing_s: float = MIN_SWING_S) -> np.ndarray:
-    """Sample indices where a contact signal rises (0 -> 1) after >= min_swing_s at 0: heel strikes
-    when given the heel's contact."""
-    R_t = contact
-    R = np.asarray(R_t) > 0.5
+def foot_strikes(heel: np.ndarray, foot: np.ndarray, dt: float, min_swing_s: float = MIN_SWING_S) -> np.ndarray:
+    """Sample indices of heel strikes (choice C24): rising edges (0 -> 1) of the heel's contact
+    signal `heel`, each the first after the foot's contact signal `foot` (R_t) has been 0 for
+    min_swing_s in all since the previous strike (a contact of min_swing_s or longer, a stance,
+    starts that count again). Until 2026-12-21 a strike was any rise of the heel's contact after the
+    heel alone was off for min_swing_s: a heel lifting for that long in mid-stance while the toe
+    carried the foot counted as a strike, and a swing foot scuffing the ground shortly before it landed
+    put the strike at the scuff (docs/MODEL.md, Findings: "Heel strikes were misread until 2026-12-21")."""
+    H = np.asarray(heel) > 0.5
+    R = np.asarray(foot) > 0.5
     min_off = max(1, int(round(min_swing_s / dt)))
     strikes = []
-    off_run = 0
-    for k in range(1, R.size):
-        if not R[k - 1]:
-            off_run += 1
+    air = 0                       # samples off the ground since the last strike or stance
+    contact = 0                   # samples of the present contact
+    swung = False
+    for k in range(1, H.size):
+        if R[k - 1]:
+            contact += 1
+            if contact >= min_off:
+                air = 0
         else:
-            off_run = 0
-        if R[k] and not R[k - 1] and off_run >= min_off:
+            contact = 0
+            air += 1
+        swung = swung or air >= min_off
+        if swung and H[k] and not H[k - 1]:
             strikes.append(k)
+            swung, air = False, 0
     return np.array(strikes, dtype=int)
 
 
@@ -95,8 +109,8 @@ def summarise(dt: float, q: np.ndarray, theta: np.ndarray, R_t: np.ndarray, heel
     n = len(q)
     duration = n * dt
     x = q[:, 0]
-    right = foot_strikes(heel[:, 0], dt)
-    left = foot_strikes(heel[:, 1], dt)
+    right = foot_strikes(heel[:, 0], R_t[:, 0], dt)
+    left = foot_strikes(heel[:, 1], R_t[:, 1], dt)
     w = min(int(round(speed_window_s / dt)), n - 1)
     mean_speed = float((x[-1] - x[-1 - w]) / (w * dt)) if w > 0 else 0.0
     t_from = duration - speed_window_s

@@ -43,8 +43,9 @@ def right_strides(grf_y: np.ndarray, dt: float, last: int = 3) -> list[tuple[int
     a stride counts only when the foot leaves the ground once between the two strikes."""
     from scbw_body.ground import contact_signal
 
-    strikes = gait.foot_strikes((grf_y[:, 0] > 0).astype(float), dt)
-    offs = gait.foot_offs(contact_signal(grf_y[:, 0], grf_y[:, 1]), dt)
+    R_t = contact_signal(grf_y[:, 0], grf_y[:, 1])
+    strikes = gait.foot_strikes((grf_y[:, 0] > 0).astype(float), R_t, dt)
+    offs = gait.foot_offs(R_t, dt)
     strides = gait.complete_strides(strikes, offs)
     return strides[-last:] if last else strides
 

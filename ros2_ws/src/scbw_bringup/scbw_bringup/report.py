@@ -205,7 +205,7 @@ class Events:
 
 def events(run: Run) -> Events:
     heel = (run.grf_y[:, 0::2] > 0).astype(float)
-    return Events([gait.foot_strikes(heel[:, leg], run.dt) for leg in range(2)],
+    return Events([gait.foot_strikes(heel[:, leg], run.R_t[:, leg], run.dt) for leg in range(2)],
                   [gait.foot_offs(run.R_t[:, leg], run.dt) for leg in range(2)])
 
 

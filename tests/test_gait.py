@@ -52,7 +52,7 @@ def test_peaks_counts_prominent_maxima_only():
 
 def test_a_heel_strike_is_the_first_heel_contact_after_a_swing():
     """gait.foot_strikes (choice C24) on made-up contact signals, 1-ms samples: strikes at the heel's
-    landings after 0.4-s swings only. A heel that lifts for 0.15 s in stance while the toe carries the
+    landings after swings only. A heel that lifts for 0.15 s in stance while the toe carries the
     foot and lands again is not a strike (stage 70's best does that every other stride; read as a strike
     it gave a 0.52-s stride measured from mid-stance); a swing foot that scuffs the ground 0.09 s after
     toe-off and lands 0.09 s later strikes when it lands, not at the scuff; the foot's first landing

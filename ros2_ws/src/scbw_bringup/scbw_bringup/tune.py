@@ -73,7 +73,8 @@ def timing_terms(params: Params, grf_y: np.ndarray, target_speed: float) -> dict
     target_phase = pg.forward_end_phase()
     errors = []
     for leg in range(2):
-        strikes = gait.foot_strikes(grf_y[:, 2 * leg] > 0.0, contact_signal(grf_y[:, 2 * leg], grf_y[:, 2 * leg + 1]), dt)
+        foot = contact_signal(grf_y[:, 2 * leg], grf_y[:, 2 * leg + 1])
+        strikes = gait.foot_strikes(grf_y[:, 2 * leg] > 0.0, foot, dt)
         strikes = strikes[strikes >= first]
         errors += list(np.abs((phase[strikes, leg] - target_phase + 0.5) % 1.0 - 0.5))
     normative = cycle_events(speed_class(target_speed, leg_length(params)))["Ipsilateral Foot Off [% cycle]"]

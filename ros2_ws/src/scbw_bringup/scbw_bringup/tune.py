@@ -71,15 +71,14 @@ def timing_terms(params: Params, grf_y: np.ndarray, target_speed: float) -> dict
     first = int(round(1.0 / (pg.f_PG * dt)))
     phase = pg.phase(np.arange(grf_y.shape[0]) * dt)
     target_phase = pg.forward_end_phase()
+    R_t = contact_signal(grf_y[:, 0::2], grf_y[:, 1::2])     # (n, 2): each foot's contact, Eq. 12
     errors = []
     for leg in range(2):
-        foot = contact_signal(grf_y[:, 2 * leg], grf_y[:, 2 * leg + 1])
-        strikes = gait.foot_strikes(grf_y[:, 2 * leg] > 0.0, foot, dt)
+        strikes = gait.foot_strikes(grf_y[:, 2 * leg] > 0.0, R_t[:, leg], dt)
         strikes = strikes[strikes >= first]
         errors += list(np.abs((phase[strikes, leg] - target_phase + 0.5) % 1.0 - 0.5))
     normative = cycle_events(speed_class(target_speed, leg_length(params)))["Ipsilateral Foot Off [% cycle]"]
-    R_t = contact_signal(grf_y[first:, 0::2], grf_y[first:, 1::2])
-    stance = float(R_t.mean()) if R_t.size else 1.0
+    stance = float(R_t[first:].mean()) if R_t[first:].size else 1.0
     return {"strike_phase_error": float(np.mean(errors)) if errors else 0.5,
             "stance_fraction_error": abs(stance - normative)}
 

@@ -197,8 +197,9 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--target-speed", type=positive_float, default=1.2, help="m/s")
     tune.add_argument("--speed-weight", type=non_negative_float, default=10.0,
                       help="cost per m/s of mean speed away from the target, for a run that does not fall (default 10). "
-                           "A run that falls pays 10 per second lost instead, so with a heavy speed weight falling can "
-                           "be the cheaper way out (tuning stage 75); --falls-miss-features prices falls to match")
+                           "A run that falls pays 10 per second lost and per metre short instead, so with a heavy "
+                           "speed weight falling can be the cheaper way out (tuning stage 75); --falls-miss-features "
+                           "prices falls to match")
     tune.add_argument("--workers", type=positive_int, default=2)
     tune.add_argument("--dt-halving", action="store_true",
                       help="also run every candidate at half the physics step; the worse run counts")

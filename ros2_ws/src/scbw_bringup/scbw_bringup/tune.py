@@ -78,7 +78,8 @@ def timing_terms(params: Params, grf_y: np.ndarray, target_speed: float) -> dict
         strikes = strikes[strikes >= first]
         errors += list(np.abs((phase[strikes, leg] - target_phase + 0.5) % 1.0 - 0.5))
     normative = cycle_events(speed_class(target_speed, leg_length(params)))["Ipsilateral Foot Off [% cycle]"]
-    stance = float(R_t[first:].mean()) if R_t[first:].size else 1.0
+    settled = R_t[first:]                                    # after the first cycle, as the strikes
+    stance = float(settled.mean()) if settled.size else 1.0
     return {"strike_phase_error": float(np.mean(errors)) if errors else 0.5,
             "stance_fraction_error": abs(stance - normative)}
 

@@ -147,7 +147,8 @@ def test_random_sweep_from_the_command_line(tmp_path, normal_walking):
     assert [row["changes"] for row in d["rows"]] == [{}] + random_settings(p, 2, 0.1, 5)
     f = run_cli("sweep", "normal_walking", "--free", "--free-table", table, "--factors", "0.5", "--offsets", "0.1",
                 "--duration", "0.3", "--start-perturbation", "0", "--workers", "1", cwd=ROOT)
-    assert f.returncode == 0 and "cerebrocerebellum.output_scale=5.34" in f.stdout, f.stderr
+    half = f"cerebrocerebellum.output_scale={0.5 * normal_walking.cerebrocerebellum.output_scale:g}"   # factor 0.5
+    assert f.returncode == 0 and half in f.stdout, (half, f.stderr)
     empty = tmp_path / "no_table.toml"
     empty.write_text('name = "no_table"\n')
     for bad, expected in ((["--random", "0"], "whole number > 0"), (["--random", "2", "--sigma", "1.5"], "(0, 1]"),

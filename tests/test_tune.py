@@ -177,7 +177,7 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     c_strike, ss = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert set(ss["strike"]) == {"heel_retraction_mps"} and ss["strike"]["heel_retraction_mps"] >= 0.0
     assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
-    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.6 m/s over the first 6 s, 0.2 m/s once settled
+    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.73 m/s over the first 6 s (normal_walking_d3: 0.56)
     still = load_scenario("normal_walking_paper_epochs")   # stage 25's heel lands about still (docs/MODEL.md, Findings)
     _, ss = evaluate(still, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert ss["strike"]["heel_retraction_mps"] < 0.2
@@ -187,11 +187,12 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     assert ss["strike"]["heel_retraction_mps"] > 1.0 and default_heel < 0.5 * ss["strike"]["heel_retraction_mps"]
     assert c_strike - stiff_base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
     c_prop, sp = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, propulsion_timing_weight=30.0)
-    # the default turns forwards at 0.21 of stance (normative 0.53) and peaks at 0.45-0.46 (0.87): docs/MODEL.md
+    # the default turns forwards at 0.19 of stance (normative 0.53) and peaks in the impact, at 0.01 (0.87);
+    # normal_walking_d3 at 0.21 and 0.45-0.46: docs/MODEL.md, Findings
     assert sp["propulsion_timing"]["propulsion_onset"] > 0.2 and sp["propulsion_timing"]["propulsion_peak"] > 0.3
     assert c_prop - base == pytest.approx(30.0 * sum(sp["propulsion_timing"].values()))
     c_valley, sv = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, valley_weight=40.0)
-    # the default's foot drops to -25 deg in late swing, about 20 deg below its toe-off angle: docs/MODEL.md
+    # the default's foot drops to -28 deg in late swing (normal_walking_d3's to -25), below its toe-off angle: docs/MODEL.md
     assert set(sv["valley"]) == {"push_off_excess_rad"} and sv["valley"]["push_off_excess_rad"] > np.radians(10.0)
     assert c_valley - base == pytest.approx(40.0 * sv["valley"]["push_off_excess_rad"])
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
@@ -404,16 +405,16 @@ def test_the_knee_term_shrinks_as_a_locked_knee_nears_flexion(normal_walking):
     assert cost - base == pytest.approx(100.0 * s["knee"]["knee_above_flexion_rad"])
 
 
-def test_the_lock_term_is_the_stance_knees_mean_lock_torque(normal_walking):
+def test_the_lock_term_is_the_stance_knees_mean_lock_torque():
     """lock_terms: the mean |Eq. 1 torque| of the right knee over the stance samples of the last three
     right strides, over weight x leg length; 0 for a knee held off its lock; NO_STRIDE_MISS for no stride
     or a fall. On made-up strides (1 s each, 0.6 s of stance) a knee resting 0.02 rad past straight in
-    stance carries K_k x 0.02; the default's VA presses its knee into the lock (docs/MODEL.md, Findings:
-    the knee in its lock), and evaluate prices the term by lock_weight."""
+    stance carries K_k x 0.02; normal_walking_d3's VA presses its knee into the lock (0.27; docs/MODEL.md,
+    Findings: the knee in its lock, measured on that walk), and evaluate prices the term by lock_weight."""
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, lock_terms
     from scbw_body.kinematics import LEG_JOINTS_IN_Q
 
-    p = normal_walking
+    p = load_scenario("normal_walking_d3")
     dt = p.simulation.dt
     n = int(round(5.0 / dt))
     t = np.arange(n) * dt
@@ -474,15 +475,15 @@ def test_heel_rocker_miss_counts_the_toe_and_a_bounce():
     assert heel_rocker_miss(np.full(n, np.nan), stride) == 1.0
 
 
-def test_the_landing_term_prices_a_flat_landing(normal_walking):
+def test_the_landing_term_prices_a_flat_landing():
     """landing_terms: the heel's missing share of the first load (heel_rocker_miss) and the ankle at heel strike
-    outside the normative band (-2.1 to 3.5 deg at free speed), means of the last three right strides. The
-    default's foot lands 16 deg plantarflexed and is flat within 10 ms (docs/MODEL.md, Findings: the ground
-    holds the landing knee too); no stride or a fall misses each by NO_STRIDE_MISS; evaluate prices their sum
-    by landing_weight."""
+    outside the normative band (-2.1 to 3.5 deg at free speed), means of the last three right strides.
+    normal_walking_d3's foot lands 16 deg plantarflexed and is flat within 10 ms (docs/MODEL.md, Findings: the
+    ground holds the landing knee too, measured on that walk); no stride or a fall misses each by NO_STRIDE_MISS;
+    evaluate prices their sum by landing_weight."""
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, landing_terms
 
-    p = normal_walking
+    p = load_scenario("normal_walking_d3")
     none = landing_terms(p, np.zeros((1000, 9)), [], None, 1.2)
     assert none == {"heel_rocker_miss": NO_STRIDE_MISS, "ankle_at_strike_rad": NO_STRIDE_MISS}
     base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
@@ -512,17 +513,17 @@ def test_the_whip_term_prices_a_swing_knee_faster_than_a_human_s(normal_walking)
     assert cost - base == pytest.approx(100.0 * s["whip"]["swing_knee_whip"])
 
 
-def test_the_strike_knee_term_prices_a_knee_that_lands_straight(normal_walking):
+def test_the_strike_knee_term_prices_a_knee_that_lands_straight():
     """strike_knee_terms: how far the right knee's flexion at heel strike lies outside the normative band at 0 %
-    of the cycle (5.6 to 11.2 deg at free speed), mean of the strides given. The default's knee reaches its lock
-    before the strike and lands straight or past it (docs/MODEL.md, Findings: the swing knee whips), so it
-    misses the band by about its lower edge. No stride or a fall misses it by NO_STRIDE_MISS; evaluate prices
-    it by strike_knee_weight."""
+    of the cycle (5.6 to 11.2 deg at free speed), mean of the strides given. normal_walking_d3's knee reaches its
+    lock before the strike and lands 2 deg past straight (docs/MODEL.md, Findings: the swing knee whips,
+    measured on that walk), so it misses the band by about its lower edge. No stride or a fall misses it by
+    NO_STRIDE_MISS; evaluate prices it by strike_knee_weight."""
     from scbw_body.kinematics import q_from_leg_angles
     from scbw_bringup.report import normative_joint
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, strike_knee_terms
 
-    p = normal_walking
+    p = load_scenario("normal_walking_d3")
     _, lo, hi, _ = normative_joint("knee", "Free")
     assert 5.0 < lo[0] < 6.0 and 11.0 < hi[0] < 12.0
     flexion = [lo[0] - 3.0, 0.5 * (lo[0] + hi[0]), hi[0] + 1.0]           # deg: below, inside, above the band

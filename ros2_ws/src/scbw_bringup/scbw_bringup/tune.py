@@ -144,7 +144,7 @@ def lock_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_y: np.ndarray,
     """How hard the right stance knee is pressed into Eq. 1's lock (docs/MODEL.md, Findings: the knee in
     its lock): knee_lock_load, the mean over the stance samples (heel strike to toe-off) of the last three
     right strides of |tau_lock| (Eq. 1, scbw_body.knee_lock.knee_lock_torque, Nm) over weight (N) x
-    leg_length (m). A knee held off its lock, as a human stance knee is, has 0; the default's VA presses
+    leg_length (m). A knee held off its lock, as a human stance knee is, has 0; normal_walking_d3's VA presses
     it past straight with 100-456 Nm (0.27 on average, 10 s). Unlike the knee term's angle, which the lock's
     stiff spring holds within a few degrees whatever the press, this falls as VA's press eases, so a
     search has a gradient out of the lock. A run that falls, or has no complete stride, misses it by
@@ -190,7 +190,7 @@ def loading_terms(strides: list, loading: dict | None, fell: bool = False) -> di
 def landing_terms(params: Params, q: np.ndarray, strides: list, loading: dict | None, target_speed: float,
                   fell: bool = False) -> dict:
     """How far the right foot's landing is from a heel rocker (docs/MODEL.md, Findings: "The ground holds
-    the landing knee too": the default's foot lands 16 deg plantarflexed and flat within 10 ms,
+    the landing knee too": normal_walking_d3's foot lands 16 deg plantarflexed and flat within 10 ms,
     normal_walking_d5's heel lands first but bounces off), means over the last three right strides:
     heel_rocker_miss, of knee_loading.heel_rocker_miss (0 when the heel alone carries the load over the
     first knee_loading.HEEL_ROCKER_FRACTION of the stride, 1 on the toe or off the ground), and
@@ -223,7 +223,7 @@ def outside_normative_at_strike(params: Params, joint: str, q: np.ndarray, strid
 
 def strike_knee_terms(params: Params, q: np.ndarray, strides: list, target_speed: float, fell: bool = False) -> dict:
     """How far the right knee at heel strike is from a human's (docs/MODEL.md, Findings: "The swing knee whips":
-    the default's knee reaches its lock 9 % of a stride before the strike and lands past straight, and
+    normal_walking_d3's knee reaches its lock 9 % of a stride before the strike and lands past straight, and
     normal_walking_d5's reaches it 12 ms after, where the normative knee lands 5.6-11.2 deg flexed at free
     speed, the flexion a loading response starts from):
     knee_at_strike_rad, the mean over the last three right strides of outside_normative_at_strike for the
@@ -259,7 +259,7 @@ def support_terms(params: Params, grf_y: np.ndarray, weight: float, strides: lis
     strides of max(0, the floor - the least vertical reaction of both feet between the strike and
     the normative opposite foot's contact, as a fraction of the stride (normative_single_support; BW;
     gait_features.moving_average, past the contact model's ripple)).
-    0 for a leg that takes the weight and keeps it, as a human's does; 0.64 for the default (10 s). A run
+    0 for a leg that takes the weight and keeps it, as a human's does; 0.64 for normal_walking_d3 (10 s). A run
     that falls, or has no complete stride, misses it by NO_STRIDE_MISS. grf_y: (n, 4) vertical reactions
     of [R heel, R toe, L heel, L toe] (N); weight: body weight (N); strides: gait_features.right_strides
     of the run."""
@@ -275,7 +275,7 @@ def support_terms(params: Params, grf_y: np.ndarray, weight: float, strides: lis
 
 def whip_terms(params: Params, strides: list[dict], target_speed: float, fell: bool = False) -> dict:
     """How much faster than a human's the swing knee extends into the strike (docs/MODEL.md, Findings:
-    "The swing knee whips": the default's knee extends three times as fast as the normative one's, into its
+    "The swing knee whips": normal_walking_d3's knee extends three times as fast as the normative one's, into its
     lock 9 % of a stride before the strike, and the stretch of GC drops the foot; normal_walking_d5's is
     still whipping as the heel lands, and the heel bounces off): swing_knee_whip, the mean over the last
     three right strides (strides: gait_features.run_features of the run) of max(0, 1 - normative / rate),
@@ -312,7 +312,7 @@ def valley_terms(strides: list[dict], fell: bool = False) -> dict:
     deepest plantarflexion lies below the deepest around toe-off). 0 when each stride's valley is at
     toe-off; it shrinks smoothly as the toe-off valley deepens or the late-swing drop lifts, where the
     feature term's stride-fraction miss jumps. A run that falls, or has no complete stride, misses it by
-    NO_STRIDE_MISS, more than a walk's (the default's, stage 39's fit's, 0.357; normal_walking_d5's 0.31): the strides before a fall, a stumble, must not
+    NO_STRIDE_MISS, more than a walk's (normal_walking_d3's, stage 39's fit's, 0.357; normal_walking_d5's 0.31): the strides before a fall, a stumble, must not
     earn the term."""
     if fell or not strides:
         return {"push_off_excess_rad": NO_STRIDE_MISS}
@@ -321,7 +321,7 @@ def valley_terms(strides: list[dict], fell: bool = False) -> dict:
 
 def propulsion_timing_terms(params: Params, strides: list[dict], target_speed: float) -> dict:
     """How far in stance the run's propulsion lies from the normative one (docs/MODEL.md, Findings:
-    the default's horizontal force turns forwards and peaks half a stance early): propulsion_onset and
+    normal_walking_d3's horizontal force turns forwards and peaks half a stance early): propulsion_onset and
     propulsion_peak, the mean over the last three right strides (strides: gait_features.run_features
     of the run) of |the stride's - the normative stance's| (fractions of stance; gait_features.
     propulsion_timing, report.normative_propulsion_timing of the speed class of target_speed).
@@ -539,7 +539,7 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     only exists at one step size is a numerical accident, not a gait: acceptance test 4 of the
     walking issue). With start_perturbation delta > 0, also from the three starts of
     perturbed_starts, and the mean cost of the four runs counts: an unstable gait can be fitted
-    to walk long from one start (a 1e-4-rad change of a hip angle halves the default's walk,
+    to walk long from one start (a 1e-4-rad change of a hip angle halved an earlier default's walk,
     docs/MODEL.md), so the mean rewards gaits that walk from every start. The summary is the
     one of Appendix C's start, with its cost ("cost_nominal_start") and "perturbed_starts": the
     other starts' costs and fall times. `weights`: evaluate()'s keyword weights; the loop term is

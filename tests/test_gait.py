@@ -1,7 +1,7 @@
 """The gait of normal walking has the features of the paper's Section 3.1, on a fresh run.
 
 The acceptance numbers are asserted as the walking issue states them. The fitted gait walks
-30 s at 1.31 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
+30 s at 1.34 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
 Findings): the tests it does not pass yet are marked xfail(strict=True), so they still run,
 still report, and fail the suite the day they start passing, which is when the marker must go."""
 from __future__ import annotations
@@ -16,8 +16,8 @@ from scbw_body.kinematics import leg_angles
 
 SECONDS = 15.0
 NOT_YET = pytest.mark.xfail(strict=True, reason="the fitted gait does not have this yet (docs/MODEL.md, Findings)")
-TRANSIENT = pytest.mark.xfail(strict=True, reason="halving dt moves the hip by at most 0.67 mm in the first second "
-                              "(2 mm allowed), but halving it again moves it by up to 1.07 mm, not less; over 30 s "
+TRANSIENT = pytest.mark.xfail(strict=True, reason="halving dt moves the hip by up to 2.69 mm in the first second "
+                              "(2 mm allowed), and halving it again by 1.35 mm, not less than half; over 30 s "
                               "both steps walk the same gait (docs/MODEL.md, Findings)")
 
 

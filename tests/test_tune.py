@@ -570,3 +570,20 @@ def test_the_support_term_prices_a_body_that_comes_off_the_ground(normal_walking
     cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, support_weight=100.0)
     assert 0.6 < s["support"]["support_shortfall_bw"] < floor           # down to 0.05 BW: the ring's trough
     assert cost - base == pytest.approx(100.0 * s["support"]["support_shortfall_bw"])
+
+
+def test_the_flight_weight_prices_the_time_with_both_feet_off_the_ground():
+    """flight_weight prices the fraction of the run with neither foot on the ground (gait.flight_fraction);
+    100 unless given, as tuning stages 1-79 ran. Stage 79's fit leaves the ground on about half its steps
+    (docs/MODEL.md, Tuning, stage 79): 0.2 % of its first 6 s."""
+    from scbw_bringup.tune import evaluate
+
+    p = load_scenario(ROOT / "scenarios" / "tuning" / "normal_walking_79_fit.toml")
+    base, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, flight_weight=0.0)
+    assert 0.001 < s["flight_fraction"] < 0.01 and not s["fell"]
+    heavy, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0, flight_weight=1e4)
+    assert heavy - base == pytest.approx(1e4 * s["flight_fraction"])
+    default, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
+    assert default - base == pytest.approx(100.0 * s["flight_fraction"])
+    bad = run_cli("tune", "normal_walking", "--flight-weight", "-1", cwd=ROOT)
+    assert bad.returncode == 2 and "--flight-weight" in bad.stderr and "Traceback" not in bad.stderr

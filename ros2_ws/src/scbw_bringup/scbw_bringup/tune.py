@@ -390,12 +390,13 @@ def evaluate(params: Params, duration: float, target_speed: float,
              propulsion_timing_weight: float = 0.0, valley_weight: float = 0.0,
              count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
              loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
-             strike_knee_weight: float = 0.0, support_weight: float = 0.0,
+             strike_knee_weight: float = 0.0, support_weight: float = 0.0, flight_weight: float = 100.0,
              falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
-         + 100 x the fraction of time with both feet off the ground + 5 x each foot-strike
+         + flight_weight (100 unless given, as stages 1-79 ran) x the fraction of time with both feet off
+           the ground + 5 x each foot-strike
            that follows one of the same foot (a walk, not hopping) + 10 x (1 + the correlation of the
            two hip angles: legs in antiphase) + 5 x each heel strike
            fewer than the pattern generator's two per cycle, less two, over the time walked
@@ -489,7 +490,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
     t_end = s["fall_time_s"] if s["fell"] else duration
     walked = min(max(s["distance_m"], 0.0), 2.0 * target_speed * t_end)   # a diverging run earns nothing
     cost = 10.0 * max(target_speed * duration - walked, 0.0) + 10.0 * (duration - t_end)
-    cost += 100.0 * s["flight_fraction"] + 5.0 * s["alternation_errors"]    # walking, not hopping
+    cost += flight_weight * s["flight_fraction"] + 5.0 * s["alternation_errors"]    # walking, not hopping
     cost += 10.0 * (1.0 + s["hip_correlation"])                               # legs in antiphase, not hopping
     expected = 2.0 * params.pattern_generator.f_PG * t_end - 2.0           # heel strikes of both feet
     cost += 5.0 * max(expected - (s["strides"] + s["left_strikes"]), 0.0)  # steps, not shuffling

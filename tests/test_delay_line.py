@@ -46,3 +46,21 @@ def test_long_runs_keep_what_is_needed():
     for w0 in range(0, 100000, 30):
         line.push(w0, np.arange(w0, w0 + 30, dtype=float).reshape(-1, 1))
         assert np.array_equal(line.read(w0, 30)[:, 0], np.maximum(np.arange(w0, w0 + 30) - 80, 0))
+
+
+def test_blocks_pushed_side_by_side_are_the_concatenated_push():
+    rng = np.random.default_rng(1)
+    delays = [0.015] * 6 + [0.02] * 6 + [0.025, 0.03, 0.0175, 0.0175]
+    joined = DelayLine(delays, DT, initial=np.zeros(16), capacity=200)
+    blocks = DelayLine(delays, DT, initial=np.zeros(16), capacity=200)
+    for w0 in range(0, 3000, 30):                          # wraps the ring of 200 rows many times
+        theta, theta_dot = rng.normal(size=(30, 2, 3)), rng.normal(size=(30, 2, 3))
+        pitch, pitch_rate, contact = rng.normal(size=30), rng.normal(size=30), rng.normal(size=(30, 2))
+        joined.push(w0, np.column_stack([theta.reshape(30, 6), theta_dot.reshape(30, 6), pitch, pitch_rate, contact]))
+        blocks.push_blocks(w0, theta, theta_dot, pitch, pitch_rate, contact)
+        assert np.array_equal(joined.read(w0, 30), blocks.read(w0, 30))
+    with pytest.raises(ValueError, match="do not make 16 channels"):
+        blocks.push_blocks(3000, theta, pitch)             # 7 channels
+    with pytest.raises(ValueError, match="do not make 16 channels"):
+        blocks.push_blocks(3000, theta, theta_dot[:15], pitch, pitch_rate, contact)   # 15 samples beside 30
+    blocks.push_blocks(3000, theta, theta_dot, pitch, pitch_rate, contact)  # a refused push pushed nothing

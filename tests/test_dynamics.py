@@ -148,3 +148,24 @@ def test_the_fall_criterion_finds_the_first_low_trunk_or_wild_sample(params):
     q_nan = up.copy()
     q_nan[5, 1] = np.nan
     assert fall_index(q_nan, qd, params) == (5, False)
+
+
+def test_the_signals_the_step_records_are_those_of_its_state_and_ground_reaction(normal_walking):
+    """BodyModel.advance hands the controllers theta, theta_dot and R_t as its numba step wrote
+    them; they must be leg_angles of q and qd and Eq. 12 of the vertical reactions, sample by
+    sample, through stance, swing and double support (a walk's first 0.6 s)."""
+    from scbw_body.body_model import BodySamples
+    from scbw_bringup.headless import Simulation
+
+    sim = Simulation(normal_walking, keep_muscles=False)
+    try:
+        windows = [sim.step_window() for _ in range(40)]
+    finally:
+        sim.close()
+    R = np.concatenate([s.R_t for s in windows])
+    assert R.min() == 0.0 and R.max() == 1.0 and (R.sum(axis=1) == 2).any() and (R.sum(axis=1) == 1).any()
+    for s in windows:
+        lazy = BodySamples(s.step0, s.q, s.qd, s.grf_x, s.grf_y, s.act, s.force)     # computed when read
+        assert lazy._theta is None and s._theta is not None
+        for name in ("theta", "theta_dot", "R_t"):
+            assert np.array_equal(getattr(s, name), getattr(lazy, name)), name

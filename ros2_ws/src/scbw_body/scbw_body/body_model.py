@@ -7,8 +7,7 @@ u_alpha (n, 2, 9) and returns the body's samples over that window.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from functools import cached_property
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -16,7 +15,7 @@ from scbw_core.delay_line import window_steps
 from scbw_core.jit import njit
 from .activation import ExcitationContraction, ec_step
 from .anthropometry import Anthropometry, from_params
-from .ground import Ground, contact_signal, ground_reaction
+from .ground import Ground, contact_signal, foot_contact, ground_reaction
 from .kinematics import N_Q, PITCH, PlanarKinematics, add_point_forces, contact_points, leg_angles, \
     q_from_leg_angles
 from .knee_lock import knee_lock_torque
@@ -28,9 +27,10 @@ from .planar_body import PlanarBody
 class BodySamples:
     """Body samples at steps step0 .. step0 + n - 1 (state at the start of each step and the
     forces that act during it). Legs [right, left]; joints [ankle, knee, hip]; contact points
-    [R heel, R toe, L heel, L toe]. The derived signals (theta, theta_dot, R_t) are computed
-    once, when first read: the spinal cord, the supraspinal system and the recording all read
-    them."""
+    [R heel, R toe, L heel, L toe]. The derived signals (theta, theta_dot, R_t), which the
+    spinal cord, the supraspinal system and the recording all read, are those the body's step
+    computed (BodyModel.advance) or, when not given, computed once from q, qd and grf_y when
+    first read."""
 
     step0: int
     q: np.ndarray          # (n, 9) generalised coordinates (m, rad)
@@ -39,19 +39,26 @@ class BodySamples:
     grf_y: np.ndarray      # (n, 4) vertical ground reaction, N
     act: np.ndarray        # (n, 2, 9) muscle activations
     force: np.ndarray      # (n, 2, 9) muscle forces, N
+    _theta: np.ndarray | None = field(default=None, repr=False)
+    _theta_dot: np.ndarray | None = field(default=None, repr=False)
+    _R_t: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def n(self) -> int:
         return self.q.shape[0]
 
-    @cached_property
+    @property
     def theta(self) -> np.ndarray:
         """(n, 2, 3) joint angles [ankle, knee, hip] of [right, left], rad."""
-        return leg_angles(self.q)
+        if self._theta is None:
+            self._theta = leg_angles(self.q)
+        return self._theta
 
-    @cached_property
+    @property
     def theta_dot(self) -> np.ndarray:
-        return leg_angles(self.qd)
+        if self._theta_dot is None:
+            self._theta_dot = leg_angles(self.qd)
+        return self._theta_dot
 
     @property
     def theta_tr(self) -> np.ndarray:
@@ -61,11 +68,13 @@ class BodySamples:
     def theta_tr_dot(self) -> np.ndarray:
         return self.qd[:, PITCH]
 
-    @cached_property
+    @property
     def R_t(self) -> np.ndarray:
         """(n, 2) contact signal of Eq. 12 for [right, left]."""
-        fy = self.grf_y
-        return contact_signal(fy[:, 0::2], fy[:, 1::2])
+        if self._R_t is None:
+            fy = self.grf_y
+            self._R_t = contact_signal(fy[:, 0::2], fy[:, 1::2])
+        return self._R_t
 
 
 def initial_state(params, kin: PlanarKinematics):
@@ -105,13 +114,16 @@ K_K, B_K, TH_MIN, TH_MAX, K_GY, B_GY, K_GX, B_GX, MU_K, MU_S, ANK_ON, ANK_MIN, A
 
 
 @njit
-def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext_f, Q, rec_act, rec_f, rec_F):
+def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext_f, Q, rec_act, rec_f, rec_F,
+              rec_theta, rec_theta_dot, rec_R):
     """Generalised forces Q (9,) of step i of a window from the state y = [q, qdot] (18,).
 
     EC(s) of u_alpha[i] (Eqs. 2-3, state ec_x), activation terms (Eqs. 8-9), ground (Eqs.
     29-31) at heel and toe, muscles (Eqs. 5-11), knee lock (Eq. 1) and external point forces
     ext_f[i] (4, 2), mapped to the joints by J^T. Records the activations rec_act[i] (2, 9),
-    the ground reaction rec_f[i] (4, 2) and the muscle forces rec_F[i] (2, 9).
+    the ground reaction rec_f[i] (4, 2), the muscle forces rec_F[i] (2, 9), the joint angles
+    rec_theta[i] (2, 3) [ankle, knee, hip], their rates rec_theta_dot[i] and R_t (Eq. 12)
+    rec_R[i] (2,).
     geom: [[L_thigh, L_shank], heel (x, z), toe (x, z)]; ec_mat: [Phi (2 rows), Gamma];
     mus: rows A_ANKLE..ABG above; coeffs: K_K..MU_S above.
     """
@@ -132,13 +144,14 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
     f = rec_f[i]
     ground_reaction(pos, vel, boxes, coeffs[K_GY], coeffs[B_GY], coeffs[K_GX], coeffs[B_GX],
                     coeffs[MU_K], coeffs[MU_S], gstate, f)
-    theta = np.empty((2, 3))
-    theta_dot = np.empty((2, 3))
+    theta = rec_theta[i]
+    theta_dot = rec_theta_dot[i]
     for leg in range(2):
         b = 3 + 3 * leg
         for j in range(3):                      # [ankle, knee, hip] from q's [hip, knee, ankle]
             theta[leg, j] = q[b + 2 - j]
             theta_dot[leg, j] = qd[b + 2 - j]
+        rec_R[i, leg] = foot_contact(f[2 * leg, 1], f[2 * leg + 1, 1])
     tau = np.empty((2, 3))
     muscle_step(theta, theta_dot, mus[THETA_EQ, :3], mus[A_ANKLE:A_HIP + 1], mus[KP], mus[BP],
                 K_A, B_A, dl_act, coeffs[SLACK_VISC] != 0.0, rec_F[i], tau)
@@ -156,6 +169,60 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
                                          coeffs[ANK_MIN], coeffs[ANK_MAX])
     add_point_forces(lev, f, Q)
     add_point_forces(lev, ext_f[i], Q)
+
+
+# Sizes of the packed arguments of body_step_packed (numba's cost of a call grows with the
+# number of its array arguments, and body_step is called at every step): the state and
+# constants of BodyModel.model, then the boxes; and per step of a window in BodyModel's window
+# array: ext_f (4, 2), rec_act (2, 9), rec_f (4, 2), rec_F (2, 9), rec_theta (2, 3),
+# rec_theta_dot (2, 3), rec_R (2,), after Q (9,).
+MODEL_SHAPES = ((2, 18), (4, 4), (3, 2), (3, 2), (10, 9), (16,))   # ec_x, gstate, ec_mat, geom, mus, coeffs
+WINDOW_SHAPES = ((4, 2), (2, 9), (4, 2), (2, 9), (2, 3), (2, 3), (2,))
+PER_STEP = sum(math.prod(sh) for sh in WINDOW_SHAPES)
+# offsets of the MODEL_SHAPES parts in BodyModel.model (numba freezes these globals)
+_M_EC_X, _M_GSTATE, _M_EC_MAT, _M_GEOM, _M_MUS, _M_COEFFS, _M_BOXES = \
+    np.concatenate([[0], np.cumsum([math.prod(sh) for sh in MODEL_SHAPES])]).astype(int).tolist()
+
+
+@njit
+def _block(window, o, n, a, b):
+    """The (n, a, b) block of window at offset o, and the offset after it."""
+    return window[o:o + n * a * b].reshape(n, a, b), o + n * a * b
+
+
+@njit
+def body_step_packed(i, y, u_alpha, model, window):
+    """body_step with its state, constants and records packed into two arrays: model (the
+    layout MODEL_SHAPES, then boxes as rows of 3) and window (Q, then WINDOW_SHAPES for each
+    of the n = len(u_alpha) steps)."""
+    ec_x = model[_M_EC_X:_M_GSTATE].reshape(2, 18)
+    gstate = model[_M_GSTATE:_M_EC_MAT].reshape(4, 4)
+    ec_mat = model[_M_EC_MAT:_M_GEOM].reshape(3, 2)
+    geom = model[_M_GEOM:_M_MUS].reshape(3, 2)
+    mus = model[_M_MUS:_M_COEFFS].reshape(10, 9)
+    coeffs = model[_M_COEFFS:_M_BOXES]
+    boxes = model[_M_BOXES:].reshape(-1, 3)
+    n = u_alpha.shape[0]
+    Q = window[0:N_Q]
+    ext_f, o = _block(window, N_Q, n, 4, 2)
+    rec_act, o = _block(window, o, n, 2, 9)
+    rec_f, o = _block(window, o, n, 4, 2)
+    rec_F, o = _block(window, o, n, 2, 9)
+    rec_theta, o = _block(window, o, n, 2, 3)
+    rec_theta_dot, o = _block(window, o, n, 2, 3)
+    rec_R = window[o:o + 2 * n].reshape(n, 2)
+    body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext_f, Q, rec_act, rec_f, rec_F,
+              rec_theta, rec_theta_dot, rec_R)
+
+
+@njit
+def step_forces(rec_y, u_alpha, model, window):
+    """The steps of a window as a generator: the k-th next() computes step k's forces Q (the
+    head of window) with body_step_packed from the state that the caller has just written to
+    rec_y[k] (numba resumes a generator at a fraction of the cost of a call with arguments)."""
+    for i in range(u_alpha.shape[0]):
+        body_step_packed(i, rec_y[i], u_alpha, model, window)
+        yield i
 
 
 # A run whose generalised velocities exceed this (rad/s or m/s) has left physics behind
@@ -213,17 +280,28 @@ class BodyModel:
         self.body = PlanarBody(self.anth, self.dt, params.simulation.gravity)
         self.muscles = m = MuscleModel(params)
         self.ec = ExcitationContraction(params.muscles.rho, self.dt, 18)
-        self.ec_mat = np.vstack([self.ec.Phi, self.ec.Gamma])
+        ec_mat = np.vstack([self.ec.Phi, self.ec.Gamma])
         self.ground = Ground(params, obstacle_boxes(params) if boxes is None else boxes)
         k = params.knee_lock
-        self.geom = np.array([[self.kin.L_th, self.kin.L_sh], self.anth.foot.heel, self.anth.foot.toe])
+        geom = np.array([[self.kin.L_th, self.kin.L_sh], self.anth.foot.heel, self.anth.foot.toe])
         pad = np.zeros(6)
-        self.mus = np.vstack([m.A_T, m.K_p, m.B_p, m.K_ACT, m.B_ACT, m.act_length, np.r_[m.Theta_eq, pad],
-                              np.r_[m.alpha, m.beta, m.gamma, pad]])
+        mus = np.vstack([m.A_T, m.K_p, m.B_p, m.K_ACT, m.B_ACT, m.act_length, np.r_[m.Theta_eq, pad],
+                         np.r_[m.alpha, m.beta, m.gamma, pad]])
         al = params.ankle_limit
-        self.coeffs = np.array([k.K_k, k.B_k, k.theta_min, k.theta_max, *self.ground.coeffs,
-                                1.0 if al.enabled else 0.0, al.theta_min, al.theta_max, al.K, al.B,
-                                1.0 if m.slack_viscosity else 0.0])
+        coeffs = np.array([k.K_k, k.B_k, k.theta_min, k.theta_max, *self.ground.coeffs,
+                           1.0 if al.enabled else 0.0, al.theta_min, al.theta_max, al.K, al.B,
+                           1.0 if m.slack_viscosity else 0.0])
+        # body_step's state and constants in one array (body_step_packed); the EC(s) and ground
+        # states become views of it
+        parts = [self.ec.x, self.ground.state, ec_mat, geom, mus, coeffs, self.ground.boxes]
+        for part, shape in zip(parts, MODEL_SHAPES):
+            assert part.shape == shape, (part.shape, shape)
+        self.model = np.concatenate([np.ravel(a) for a in parts])
+        views, o = [], 0
+        for a in parts:
+            views.append(self.model[o:o + a.size].reshape(a.shape))
+            o += a.size
+        self.ec.x, self.ground.state, self.ec_mat, self.geom, self.mus, self.coeffs, self.ground.boxes = views
         self._fall_limits = fall_limits(params)
         self.q0, self.qd0 = initial_state(params, self.kin)
         self.body.reset(self.q0, self.qd0)
@@ -245,31 +323,34 @@ class BodyModel:
         """Integrate len(u_alpha) steps; u_alpha (n, 2, 9) alpha-motor commands (Eq. 26)."""
         n = u_alpha.shape[0]
         u_alpha = np.ascontiguousarray(u_alpha, dtype=float)
+        window = np.empty(N_Q + PER_STEP * n)
+        Q, ext_f, rec_act, rec_f, rec_F, theta, theta_dot, R_t = self._window_views(window, n)
         ext = self.external(self.step, n) if self.external is not None else None
-        ext_f = self._no_ext(n) if ext is None else np.ascontiguousarray(ext, dtype=float)
+        ext_f[:] = 0.0 if ext is None else ext
         rec_y = np.empty((n, 18))
-        rec_act = np.empty((n, 2, 9))
-        rec_f = np.empty((n, 4, 2))
-        rec_F = np.empty((n, 2, 9))
-        Q = np.zeros(N_Q)
-        args = (u_alpha, self.ec.x, self.ec_mat, self.geom, self.mus, self.coeffs, self.ground.boxes,
-                self.ground.state, ext_f, Q, rec_act, rec_f, rec_F)
+        forces = step_forces(rec_y, u_alpha, self.model, window).__next__
         read, apply_and_step = self.body.read_flat, self.body.apply_and_step
         for i in range(n):
             rec_y[i] = read()
-            body_step(i, rec_y[i], *args)
+            forces()
             apply_and_step(Q.tolist())
         self.step += n
-        return BodySamples(self.step - n, rec_y[:, :9], rec_y[:, 9:], rec_f[:, :, 0], rec_f[:, :, 1], rec_act, rec_F)
+        return BodySamples(self.step - n, rec_y[:, :9], rec_y[:, 9:], rec_f[:, :, 0], rec_f[:, :, 1], rec_act, rec_F,
+                           theta, theta_dot, R_t)
+
+    @staticmethod
+    def _window_views(window: np.ndarray, n: int) -> list[np.ndarray]:
+        """Q and the WINDOW_SHAPES arrays (n, ...) of a window array (body_step_packed's layout)."""
+        views, o = [window[:N_Q]], N_Q
+        for shape in WINDOW_SHAPES:
+            size = n * math.prod(shape)
+            views.append(window[o:o + size].reshape((n,) + shape))
+            o += size
+        return views
 
     def fall_in(self, s: BodySamples) -> tuple[int | None, bool]:
         """(index of the first sample of s where the body has fallen, diverged?) or (None, False)."""
         return fall_index(s.q, s.qd, self.params, self._fall_limits)
-
-    def _no_ext(self, n: int) -> np.ndarray:
-        if getattr(self, "_zeros_ext", None) is None or self._zeros_ext.shape[0] != n:
-            self._zeros_ext = np.zeros((n, 4, 2))
-        return self._zeros_ext
 
     def close(self) -> None:
         self.body.close()

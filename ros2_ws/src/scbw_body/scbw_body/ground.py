@@ -66,9 +66,25 @@ def ground_reaction(pos, vel, boxes, K_gy, B_gy, K_gx, B_gx, mu_k, mu_s, state, 
         state[i, PREV_VX] = vx
 
 
+@njit
+def foot_contact(fy_heel, fy_toe):
+    """R_t of Eq. 12 for one foot: 1 while it receives a vertical reaction force (N), else 0."""
+    return 1.0 if fy_heel + fy_toe > 0.0 else 0.0
+
+
+@njit
+def _contact_signal_into(fy_heel, fy_toe, out):
+    for i in range(out.shape[0]):
+        out[i] = foot_contact(fy_heel[i], fy_toe[i])
+
+
 def contact_signal(fy_heel, fy_toe):
-    """R_t of Eq. 12: 1 while the foot receives a vertical reaction force, else 0 (arrays or floats)."""
-    return (np.asarray(fy_heel) + np.asarray(fy_toe) > 0.0).astype(float)
+    """R_t of Eq. 12 (foot_contact) of arrays or floats of heel and toe vertical reactions (N)."""
+    heel, toe = np.broadcast_arrays(np.asarray(fy_heel, dtype=float), np.asarray(fy_toe, dtype=float))
+    out = np.empty(heel.shape)
+    _contact_signal_into(np.ascontiguousarray(heel).reshape(-1), np.ascontiguousarray(toe).reshape(-1),
+                         out.reshape(-1))
+    return out if out.ndim else out[()]
 
 
 class Ground:

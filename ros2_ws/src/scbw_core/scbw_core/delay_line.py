@@ -47,9 +47,30 @@ class DelayLine:
     def push(self, first_step: int, samples) -> None:
         """Append the samples of steps first_step, first_step + 1, ... (contiguous)."""
         samples = np.asarray(samples, dtype=float).reshape(-1, self.width)
+        rows = self._rows(first_step, samples.shape[0])
+        self._buf[rows] = samples
+
+    def push_blocks(self, first_step: int, *blocks) -> None:
+        """push() of the columns of several blocks side by side, each (n, ...) for the same n
+        steps (its trailing axes flattened): push(first_step, concatenated blocks) without the copy."""
+        n = len(blocks[0])
+        arrays = [np.asarray(b, dtype=float) for b in blocks]
+        columns = [a.reshape(n, -1) for a in arrays] if all(a.ndim and a.shape[0] == n for a in arrays) else None
+        if columns is None or sum(b.shape[1] for b in columns) != self.width:
+            raise ValueError(f"delay line: blocks of shapes {[np.shape(b) for b in blocks]} do not make "
+                             f"{self.width} channels of one set of samples")
+        rows = self._rows(first_step, n)
+        c = 0
+        for b in columns:
+            w = b.shape[1]
+            self._buf[rows, c:c + w] = b
+            c += w
+
+    def _rows(self, first_step: int, n: int) -> slice:
+        """The buffer rows that the samples of steps first_step .. first_step + n - 1 go to
+        (making room if needed); the steps count as pushed."""
         if first_step != self.next_step:
             raise ValueError(f"delay line expected step {self.next_step}, got {first_step}")
-        n = samples.shape[0]
         if self._len + n > self._buf.shape[0]:
             keep = self._dmax
             if keep + n > self._buf.shape[0]:
@@ -57,9 +78,10 @@ class DelayLine:
             self._buf[:keep] = self._buf[self._len - keep:self._len]
             self._base += self._len - keep
             self._len = keep
-        self._buf[self._len:self._len + n] = samples
+        rows = slice(self._len, self._len + n)
         self._len += n
         self.next_step += n
+        return rows
 
     def read(self, first_step: int, n: int) -> np.ndarray:
         """The delayed signal at steps first_step .. first_step + n - 1, shape (n, width)."""

@@ -28,6 +28,18 @@ def pattern_pulses(t, f_PG, m_PG, leg_phase0, phi, h, u_PG):
             u_PG[k, leg, 4] = m_PG if 1.0 - total > 0.0 else 0.0
 
 
+@njit
+def spinal_activation(u_PG, W_PG, u_SP):
+    """Eq. 14 into u_SP (n, legs, 9): u_SP = W_PG u_PG, row i of W_PG (5, 9) distributing u_PG,i."""
+    for k in range(u_PG.shape[0]):
+        for leg in range(u_PG.shape[1]):
+            for m in range(W_PG.shape[1]):
+                total = 0.0
+                for i in range(W_PG.shape[0]):
+                    total += u_PG[k, leg, i] * W_PG[i, m]
+                u_SP[k, leg, m] = total
+
+
 class PatternGenerator:
     """The legs run half a cycle apart (Section 2.2.1: "180 degrees phase different"): the
     left leg starts at `leading_leg_phase`, the right leg half a cycle later (choice C12)."""
@@ -103,8 +115,10 @@ class PatternGenerator:
 
     def spinal_activation(self, u_PG: np.ndarray) -> np.ndarray:
         """u_SP = W_PG u_PG (Eq. 14): (n, 2, 9) from (n, 2, 5)."""
-        n, legs, pulses = u_PG.shape
-        return (u_PG.reshape(n * legs, pulses) @ self.W_PG).reshape(n, legs, -1)     # one 2-D product: faster
+        u_PG = np.asarray(u_PG, dtype=float)
+        u_SP = np.empty(u_PG.shape[:2] + (self.W_PG.shape[1],))
+        spinal_activation(u_PG, self.W_PG, u_SP)
+        return u_SP
 
     def on_intervals(self) -> list[list[tuple[float, float]]]:
         """Analytic on-intervals of pulses 1-4 in cycles, within [0, 1) (for tests and figures)."""

@@ -7,10 +7,26 @@ from __future__ import annotations
 import numpy as np
 
 from scbw_core.delay_line import DelayLine, window_steps
+from scbw_core.jit import njit
 
 from .pattern_generator import PatternGenerator
 from .reflex import SegmentalReflex
 from .voluntary import LEG_INDEX, VoluntaryPulse
+
+
+@njit
+def alpha_motor(u_desc, u_SP, u_reflex, u_v, lo, hi, u_alpha):
+    """Eq. 28 and the motoneuron output (choice C15) into u_alpha (n, legs, 9):
+    u_alpha = clip(u_desc + u_SP + u_reflex + u_v, lo, hi); u_v (n, legs, 9), zeros when no pulse."""
+    for k in range(u_alpha.shape[0]):
+        for leg in range(u_alpha.shape[1]):
+            for m in range(u_alpha.shape[2]):
+                u = u_desc[k, leg, m] + u_SP[k, leg, m] + u_reflex[k, leg, m] + u_v[k, leg, m]
+                if u < lo:
+                    u = lo
+                if u > hi:
+                    u = hi
+                u_alpha[k, leg, m] = u
 
 
 class SpinalCord:
@@ -35,6 +51,8 @@ class SpinalCord:
         # the last window's pattern (n, 2, 5) and cortical voluntary pulse (n, 2), for recording
         self.last_u_PG = np.zeros((0, 2, 5))
         self.last_u_p = np.zeros((0, 2))
+        self._steps: dict[int, np.ndarray] = {}     # np.arange(n) by window length n
+        self._no_u_v: dict[int, np.ndarray] = {}    # u_v = 0 (n, 2, 9) by window length n
 
     def add_pulse(self, pulse: VoluntaryPulse) -> None:
         self.pulses.append(pulse)
@@ -49,15 +67,16 @@ class SpinalCord:
         self.u_desc.push(step0, u_desc.reshape(u_desc.shape[0], 18))
 
     def _voluntary(self, step0: int, n: int, t: np.ndarray):
-        """u_v (n, 2, 9) of Eq. 27 and the reflex thresholds theta_th (n, 2, 3), or (0, None)
+        """u_v (n, 2, 9) of Eq. 27 and the reflex thresholds theta_th (n, 2, 3), or (zeros, None)
         while no pulse is on its way. The cortical pulse u_p and any threshold override
         (Section 3.2.2) travel down through T_sp, muscle by muscle and joint by joint."""
         t_end = t[-1]
-        horizon = float(self.T_sp.max())
-        self.pulses = [p for p in self.pulses if p.onset + p.duration + horizon >= t[0]]
         self.last_u_p = np.zeros((n, 2))
+        if self.pulses:
+            horizon = float(self.T_sp.max())
+            self.pulses = [p for p in self.pulses if p.onset + p.duration + horizon >= t[0]]
         if not self.pulses and self._voluntary_line is None:
-            return 0.0, None
+            return self._zeros_u_v(n), None
         if self._voluntary_line is None:
             self._voluntary_line = DelayLine(np.concatenate([np.tile(self.T_sp_muscle, 2), np.tile(self.T_sp, 2)]),
                                              self.dt, np.zeros(24), start_step=step0)
@@ -75,11 +94,20 @@ class SpinalCord:
         delayed = line.read(step0, n)
         if not self.pulses and not delayed.any() and t_end > 0:
             self._voluntary_line = None      # everything has arrived; stop carrying zeros
-        return delayed[:, :18].reshape(n, 2, 9), self.reflex.theta_th + delayed[:, 18:].reshape(n, 2, 3)
+        return np.ascontiguousarray(delayed[:, :18]).reshape(n, 2, 9), self.reflex.theta_th + delayed[:, 18:].reshape(n, 2, 3)
+
+    def _zeros_u_v(self, n: int) -> np.ndarray:
+        z = self._no_u_v.get(n)
+        if z is None:
+            z = self._no_u_v[n] = np.zeros((n, 2, 9))
+        return z
 
     def alpha_command(self, step0: int, n: int) -> np.ndarray:
         """u_alpha (n, 2, 9) for steps step0 .. step0 + n - 1 (Eqs. 26, 28)."""
-        t = (step0 + np.arange(n)) * self.dt
+        steps = self._steps.get(n)
+        if steps is None:
+            steps = self._steps[n] = np.arange(n)
+        t = (step0 + steps) * self.dt
         contact = self.contact_pr.read(step0, n) if self.pg.reset_on_contact else None
         self.last_u_PG = self.pg.pulses(t, contact)                                          # Eq. 13
         u_SP = self.pg.spinal_activation(self.last_u_PG)                                     # Eq. 14
@@ -87,9 +115,10 @@ class SpinalCord:
         u_v, theta_th = self._voluntary(step0, n, t)                                         # Eq. 27
         u_reflex = self.reflex.command(theta_hat, theta_th)                                   # Eq. 15
         u_desc = self.u_desc.read(step0, n).reshape(n, 2, 9)                                  # Eq. 25
-        u_alpha = u_desc + u_SP + u_reflex + u_v                                              # Eq. 28
-        # motoneuron output: non-negative and saturating (choice C15)
-        return np.clip(u_alpha, 0.0 if self.rectify else -self.u_max, self.u_max)
+        u_alpha = np.empty_like(u_SP)
+        # Eq. 28; motoneuron output non-negative and saturating (choice C15)
+        alpha_motor(u_desc, u_SP, u_reflex, u_v, 0.0 if self.rectify else -self.u_max, self.u_max, u_alpha)
+        return u_alpha
 
 
 def warm_up(params) -> None:

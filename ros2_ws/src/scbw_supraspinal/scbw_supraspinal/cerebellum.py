@@ -9,12 +9,71 @@ from scbw_core.jit import njit
 
 
 @njit
-def integrate_x_cb(x_cb, drive, decay, gain, out):
-    """Eq. 22 held over each step: x_cb <- decay x_cb + gain drive; out[k] = x_cb before step k."""
-    for k in range(drive.shape[0]):
-        for leg in range(drive.shape[1]):
-            out[k, leg] = x_cb[leg]
-            x_cb[leg] = decay * x_cb[leg] + gain * drive[k, leg]
+def position_term(i_a, u_ref, y):
+    """Eq. 22's position input i_a (u_ref - y), y = x_com_hat (m)."""
+    return i_a * (u_ref - y)
+
+
+@njit
+def rate_term(f, y_dot):
+    """Eq. 22's rate input -f dy/dt, y_dot in m/s."""
+    return -f * y_dot
+
+
+@njit
+def u_cb_of(g_k, g_b, i_r, x_cb, drive):
+    """u_cb = g_k x_cb + g_b dx_cb/dt (Eq. 21), dx_cb/dt = -i_r x_cb + drive (Eq. 22)."""
+    if g_b == 0.0:                                  # Eq. 21 with g_b = 0 (Appendix C.1)
+        return g_k * x_cb
+    return g_k * x_cb + g_b * (-i_r * x_cb + drive)
+
+
+@njit
+def drive_terms_into(y, y_dot, i_a, u_ref, f, position, rate):
+    """Eq. 22's two inputs for y, y_dot (n, legs) into position, rate (n, legs)."""
+    for k in range(y.shape[0]):
+        for leg in range(y.shape[1]):
+            position[k, leg] = position_term(i_a, u_ref, y[k, leg])
+            rate[k, leg] = rate_term(f, y_dot[k, leg])
+
+
+@njit
+def output_into(x_cb, drive, g_k, g_b, i_r, u_cb):
+    """Eq. 21 for x_cb, drive (n, legs) into u_cb (n, legs)."""
+    for k in range(x_cb.shape[0]):
+        for leg in range(x_cb.shape[1]):
+            u_cb[k, leg] = u_cb_of(g_k, g_b, i_r, x_cb[k, leg], drive[k, leg])
+
+
+@njit
+def run_channels(y, y_dot, x_cb, i_a, u_ref, f, decay, gain, g_k, g_b, i_r, u_cb):
+    """Eqs. 21-22 of one channel per leg over a window: y = x_com_hat, y_dot its rate (n, legs)
+    -> u_cb (n, legs); advances x_cb (legs,). Eq. 22 is held over each step: x_cb <- decay x_cb +
+    gain drive, and u_cb[k] is Eq. 21 of the x_cb before step k."""
+    for k in range(y.shape[0]):
+        for leg in range(y.shape[1]):
+            drive = position_term(i_a, u_ref, y[k, leg]) + rate_term(f, y_dot[k, leg])
+            x = x_cb[leg]                                           # x_cb held over step k
+            x_cb[leg] = decay * x + gain * drive
+            u_cb[k, leg] = u_cb_of(g_k, g_b, i_r, x, drive)
+
+
+@njit
+def descending_into(u_cb, R_t, gate, W_C, foot_placement, W_fp, u_d):
+    """u_d = gate u_cb W_C (Eq. 23; gate stands for R_t, choice C26) into u_d (n, legs, 9), W_C
+    already times output_scale (choice C19). With foot_placement (addition A3), a leg in swing
+    while the other stands also gets (1 - R_t) R_t,other u_cb,other W_fp."""
+    legs = u_cb.shape[1]
+    for k in range(u_cb.shape[0]):
+        for leg in range(legs):
+            g = gate[k, leg] * u_cb[k, leg]
+            other = legs - 1 - leg
+            swing = (1.0 - R_t[k, leg]) * R_t[k, other] * u_cb[k, other]
+            for m in range(W_C.shape[0]):
+                u = g * W_C[m]
+                if foot_placement:
+                    u = u + swing * W_fp[m]
+                u_d[k, leg, m] = u
 
 
 @njit
@@ -48,6 +107,8 @@ class CerebroCerebellarChannel:
         self.output_scale = c.output_scale
         self.foot_placement_gain = c.foot_placement_gain
         self.W_foot_placement = c.W_foot_placement.copy()
+        self._W_C = self.output_scale * self.W_C                                          # Eq. 23, choice C19
+        self._W_fp = self.output_scale * self.foot_placement_gain * self.W_foot_placement  # addition A3
         dt = params.simulation.dt
         self.decay = math.exp(-self.i_r * dt)
         self.gain = (1.0 - self.decay) / self.i_r if self.i_r > 0 else dt
@@ -56,22 +117,27 @@ class CerebroCerebellarChannel:
 
     def drive_terms(self, y: np.ndarray, y_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 22's two inputs to its filter (s + i_r)^-1, from y = x_com_hat (m) and its rate
-        (m/s): the position term i_a (u_ref - y) and the rate term -f dy/dt. Their sum drives x_cb."""
-        return self.i_a * (self.u_ref - y), -self.f * y_dot
+        (m/s), both (n, legs) or (n,): the position term i_a (u_ref - y) and the rate term
+        -f dy/dt. Their sum drives x_cb."""
+        y2, y_dot2 = (np.ascontiguousarray(a, dtype=float).reshape(len(a), -1) for a in (y, y_dot))
+        position, rate = np.empty_like(y2), np.empty_like(y2)
+        drive_terms_into(y2, y_dot2, self.i_a, self.u_ref, self.f, position, rate)
+        return position.reshape(np.shape(y)), rate.reshape(np.shape(y))
 
     def run(self, y: np.ndarray, y_dot: np.ndarray):
         """u_cb (n, legs) from y = x_com_hat (n, legs) and its rate; advances x_cb (Eqs. 21-22)."""
-        position, rate = self.drive_terms(y, y_dot)
-        drive = position + rate
-        x_cb = np.empty_like(drive)
-        integrate_x_cb(self.x_cb, drive, self.decay, self.gain, x_cb)          # Eq. 22
-        return self.output(x_cb, drive)
+        u_cb = np.empty(y.shape)
+        run_channels(np.ascontiguousarray(y), np.ascontiguousarray(y_dot), self.x_cb, self.i_a, self.u_ref, self.f,
+                     self.decay, self.gain, self.g_k, self.g_b, self.i_r, u_cb)
+        return u_cb
 
     def output(self, x_cb: np.ndarray, drive: np.ndarray) -> np.ndarray:
-        """u_cb = g_k x_cb + g_b dx_cb/dt (Eq. 21), dx_cb/dt = -i_r x_cb + drive (Eq. 22)."""
-        if self.g_b == 0.0:                                  # Eq. 21 with g_b = 0 (Appendix C.1)
-            return self.g_k * x_cb
-        return self.g_k * x_cb + self.g_b * (-self.i_r * x_cb + drive)
+        """u_cb = g_k x_cb + g_b dx_cb/dt (Eq. 21), dx_cb/dt = -i_r x_cb + drive (Eq. 22);
+        x_cb and drive (n, legs) or (n,)."""
+        x2, d2 = (np.ascontiguousarray(a, dtype=float).reshape(len(a), -1) for a in (x_cb, drive))
+        u_cb = np.empty_like(x2)
+        output_into(x2, d2, self.g_k, self.g_b, self.i_r, u_cb)
+        return u_cb.reshape(np.shape(x_cb))
 
     def run_stance_leg(self, y: np.ndarray, y_dot: np.ndarray, leg: np.ndarray, leg_before: int) -> np.ndarray:
         """Choice C21, "stance_leg": u_cb (n,) of one channel whose input is y[k, leg[k]] (Eq. 19
@@ -95,9 +161,8 @@ class CerebroCerebellarChannel:
         that touched down first gets that fraction of its u_d (Supraspinal.descending). With addition A3
         (foot_placement_gain != 0), a leg in swing (R_t = 0) while the other stands also gets
         the stance leg's u_cb through W_foot_placement."""
-        gate = R_t if stance is None else stance
-        u_d = (gate * u_cb)[..., None] * (self.output_scale * self.W_C)
-        if self.foot_placement_gain != 0.0:
-            swing = (1.0 - R_t) * R_t[:, ::-1] * u_cb[:, ::-1]
-            u_d = u_d + swing[..., None] * (self.output_scale * self.foot_placement_gain * self.W_foot_placement)
+        u_cb, R_t = np.ascontiguousarray(u_cb, dtype=float), np.ascontiguousarray(R_t, dtype=float)
+        gate = R_t if stance is None else np.ascontiguousarray(stance, dtype=float)
+        u_d = np.empty(u_cb.shape + self._W_C.shape)
+        descending_into(u_cb, R_t, gate, self._W_C, self.foot_placement_gain != 0.0, self._W_fp, u_d)
         return u_d

@@ -6,10 +6,25 @@ from __future__ import annotations
 import numpy as np
 
 from scbw_core.delay_line import DelayLine, window_steps
+from scbw_core.jit import njit
 
 from .cerebellum import CerebroCerebellarChannel
 from .com_estimate import shank_pitch_reading, x_com_hat
 from .vestibulospinal import VestibulospinalReflex
+
+
+@njit
+def descending_sum(u_d, u_ves, ves_gate, u_ves_legs, u_desc):
+    """Eq. 25, u_desc = u_d + u_ves, into u_desc (n, legs, 9), with u_ves (n, 9) of Eq. 24
+    reaching each leg through ves_gate (n, legs) (choice C14); u_ves_legs (n, legs, 9) gets the
+    gated u_ves."""
+    for k in range(u_d.shape[0]):
+        for leg in range(u_d.shape[1]):
+            g = ves_gate[k, leg]
+            for m in range(u_d.shape[2]):
+                v = u_ves[k, m] * g
+                u_ves_legs[k, leg, m] = v
+                u_desc[k, leg, m] = u_d[k, leg, m] + v
 
 
 class Supraspinal:
@@ -41,8 +56,8 @@ class Supraspinal:
         if self.shank_reading:                  # choice C27: Eq. 18's theta_a as the shank's pitch
             theta, theta_dot = shank_pitch_reading(np.reshape(theta, (n, 2, 3)), np.reshape(theta_dot, (n, 2, 3)),
                                                    theta_tr, theta_tr_dot)
-        self.theta_spr.push(step0, np.concatenate([theta.reshape(n, 6), theta_dot.reshape(n, 6)], axis=1))
-        self.trunk_contact.push(step0, np.column_stack([theta_tr, theta_tr_dot, R_t]))
+        self.theta_spr.push_blocks(step0, theta, theta_dot)
+        self.trunk_contact.push_blocks(step0, theta_tr, theta_tr_dot, R_t)
 
     def leading_leg_gate(self, step0: int, R_t: np.ndarray) -> np.ndarray:
         """Choice C14, "leading": 1 for the leg in stance, and in double support for the leg
@@ -83,16 +98,17 @@ class Supraspinal:
         # choice C26: in double support the trailing leg's u_d is scaled by trailing_gain (1: R_t literally)
         cb_gate = R_t if leading is None else leading + self.cb_trailing_gain * (R_t - leading)
         u_d = self.cb.descending(u_cb, R_t, cb_gate)                          # Eq. 23
-        u_ves = self.ves.command(tc[:, 0], tc[:, 1])[:, None, :]              # Eq. 24
+        u_ves = self.ves.command(tc[:, 0], tc[:, 1])                          # Eq. 24, (n, 9)
         if self.ves_legs == "stance":                                         # choice C14
             ves_gate = R_t
         elif self.ves_legs == "leading":
             ves_gate = leading
         else:
             ves_gate = np.ones_like(R_t)
-        u_ves = u_ves * ves_gate[:, :, None]                                  # (n, 2, 9)
-        return u_d + u_ves, {"x_com_hat": y[:, :2], "x_com_hat_rate": y[:, 2:], "u_cb": u_cb, "u_d": u_d,
-                             "u_ves": u_ves}
+        u_ves_legs, u_desc = np.empty_like(u_d), np.empty_like(u_d)
+        descending_sum(u_d, u_ves, np.ascontiguousarray(ves_gate), u_ves_legs, u_desc)    # Eq. 25
+        return u_desc, {"x_com_hat": y[:, :2], "x_com_hat_rate": y[:, 2:], "u_cb": u_cb, "u_d": u_d,
+                        "u_ves": u_ves_legs}
 
 
 def warm_up(params) -> None:

@@ -292,7 +292,7 @@ class BodyModel:
                            1.0 if al.enabled else 0.0, al.theta_min, al.theta_max, al.K, al.B,
                            1.0 if m.slack_viscosity else 0.0])
         # body_step's state and constants in one array (body_step_packed); the EC(s) and ground
-        # states become views of it
+        # states become views of it, changed in place. The ground's obstacles are fixed here.
         parts = [self.ec.x, self.ground.state, ec_mat, geom, mus, coeffs, self.ground.boxes]
         for part, shape in zip(parts, MODEL_SHAPES):
             assert part.shape == shape, (part.shape, shape)

@@ -184,3 +184,24 @@ def test_the_stance_leg_channel_switches_when_the_other_foot_is_down_T_Rt_later(
         k = int(np.argmax(np.abs(step)))
         assert k + 1 == switch - n                               # u_cb[i] is step n + i
         assert step[k] == pytest.approx(c.g_k * c.f * (y[0] - y[1]), rel=0.02)
+
+
+def test_eq21_with_a_rate_gain_is_g_k_x_cb_plus_g_b_dx_cb_dt(params):
+    """Eq. 21 with g_b != 0 (Appendix C has 0): run() must give g_k x_cb + g_b (-i_r x_cb + drive), drive
+    being Eq. 22's two inputs (drive_terms) and x_cb the state before each step."""
+    from scbw_supraspinal.cerebellum import CerebroCerebellarChannel
+
+    p = params.with_values({"cerebrocerebellum.g_b": 0.02})
+    c = p.cerebrocerebellum
+    rng = np.random.default_rng(5)
+    y, y_dot = rng.normal(scale=0.1, size=(90, 2)), rng.normal(scale=0.5, size=(90, 2))
+    ch = CerebroCerebellarChannel(p)
+    u = ch.run(y, y_dot)
+    position, rate = ch.drive_terms(y, y_dot)
+    drive = position + rate
+    x = np.zeros((91, 2))
+    for k in range(90):                                            # Eq. 22 held over each step
+        x[k + 1] = ch.decay * x[k] + ch.gain * drive[k]
+    np.testing.assert_allclose(u, c.g_k * x[:90] + c.g_b * (-c.i_r * x[:90] + drive), rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(ch.x_cb, x[90])
+    np.testing.assert_array_equal(ch.output(x[:90], drive), u)

@@ -587,3 +587,32 @@ def test_the_flight_weight_prices_the_time_with_both_feet_off_the_ground():
     assert default - base == pytest.approx(100.0 * s["flight_fraction"])
     bad = run_cli("tune", "normal_walking", "--flight-weight", "-1", cwd=ROOT)
     assert bad.returncode == 2 and "--flight-weight" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_the_loop_term_from_every_start_is_the_mean_of_their_ablations(normal_walking, monkeypatch):
+    """--loop-all-starts: the ablation runs (loop_terms) from each of the four starts of --start-perturbation,
+    and their mean priced by loop_weight; without it only Appendix C's start is ablated (stages 1-81)."""
+    from scbw_bringup import tune
+
+    starts = tune.perturbed_starts(normal_walking, 0.03)
+    hip = lambda p: (p.initial_state.theta_right[2], p.initial_state.theta_left[2])
+    terms = {hip(p): {k: 0.1 * (i + 1) * (j + 1) for j, k in enumerate(tune.LOOP_KEYS)} for i, p in enumerate(starts)}
+    assert len(terms) == 4
+    seen = []
+
+    def evaluate(p, *args, **weights):                        # the i-th start walks at cost 100 + i
+        seen.append(hip(p))
+        return 99.0 + len(seen), {"fell": False, "fall_time_s": None}
+
+    monkeypatch.setattr(tune, "evaluate", evaluate)
+    monkeypatch.setattr(tune, "loop_terms", lambda p, d: terms[hip(p)])
+    nominal, s1 = tune.evaluate_robust(normal_walking, 1.0, 1.2, False, 0.03, loop_weight=10.0)
+    assert seen == [hip(p) for p in starts]
+    base = (100.0 + 101.0 + 102.0 + 103.0) / 4
+    assert nominal == pytest.approx(base + 10.0 * sum(terms[hip(starts[0])].values()))
+    seen.clear()
+    every, s4 = tune.evaluate_robust(normal_walking, 1.0, 1.2, False, 0.03, loop_weight=10.0, loop_all_starts=True)
+    mean = {k: np.mean([t[k] for t in terms.values()]) for k in tune.LOOP_KEYS}
+    assert s4["loops"] == pytest.approx(mean) and len(s4["loops_by_start"]) == 4
+    assert every == pytest.approx(base + 10.0 * sum(mean.values()))
+    assert every > nominal                                   # the perturbed starts' terms are larger here

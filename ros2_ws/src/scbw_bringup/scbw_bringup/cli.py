@@ -208,6 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="also run every candidate at half the physics step; the worse run counts")
     for flag, default, text in TUNE_TERM_WEIGHTS:
         tune.add_argument(flag, type=non_negative_float, default=default, help=text)
+    tune.add_argument("--loop-all-starts", action="store_true",
+                      help="with --loop-weight and --start-perturbation, run the ablations from every start and "
+                           "price their mean (default: from Appendix C's start only, as tuning stages 1-81 ran)")
     tune.add_argument("--falls-miss-features", action="store_true",
                       help="a run that falls misses each gait-feature term by 1 (as a run without a stride), so "
                            "the strides before a fall earn nothing; off by default, as tuning stages 1-42 ran")
@@ -351,7 +354,8 @@ def cmd_tune(args) -> int:
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,
                 args.target_speed, args.out, workers=args.workers,
                 dt_halving=args.dt_halving, start_perturbation=args.start_perturbation,
-                speed_weight=args.speed_weight, falls_miss_features=args.falls_miss_features, **weights)
+                speed_weight=args.speed_weight, falls_miss_features=args.falls_miss_features,
+                loop_all_starts=args.loop_all_starts, **weights)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

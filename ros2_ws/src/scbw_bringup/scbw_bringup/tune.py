@@ -544,8 +544,11 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     docs/MODEL.md), so the mean rewards gaits that walk from every start. The summary is the
     one of Appendix C's start, with its cost ("cost_nominal_start") and "perturbed_starts": the
     other starts' costs and fall times. `weights`: evaluate()'s keyword weights; the loop term is
-    computed on Appendix C's start only (at dt), and added to the mean."""
+    computed (at dt) on Appendix C's start only, or with loop_all_starts on each of the starts and
+    averaged ("loops_by_start" has each), and added to the mean: a gait that needs a loop from one
+    start can walk on without it from another (tuning stage 81)."""
     loop_weight = weights.pop("loop_weight", 0.0)
+    loop_all_starts = weights.pop("loop_all_starts", False)
     runs = []
     for p in perturbed_starts(params, start_perturbation):
         cost, s = evaluate(p, duration, target_speed, **weights)
@@ -561,7 +564,12 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
                  perturbed_starts=[{"cost": c, "fall_time_s": x["fall_time_s"]} for c, x in runs[1:]])
         cost = sum(c for c, _ in runs) / len(runs)
     if loop_weight and not any(x.get("diverged") for _, x in runs) and cost < BROKEN_COST:
-        s = dict(s, loops=loop_terms(params, duration))
+        if loop_all_starts:
+            by_start = [loop_terms(p, duration) for p in perturbed_starts(params, start_perturbation)]
+            s = dict(s, loops={k: sum(t[k] for t in by_start) / len(by_start) for k in LOOP_KEYS},
+                     loops_by_start=by_start)
+        else:
+            s = dict(s, loops=loop_terms(params, duration))
         cost += loop_weight * sum(s["loops"].values())
     return cost, s
 

@@ -169,3 +169,22 @@ def test_the_signals_the_step_records_are_those_of_its_state_and_ground_reaction
         assert lazy._theta is None and s._theta is not None
         for name in ("theta", "theta_dot", "R_t"):
             assert np.array_equal(getattr(s, name), getattr(lazy, name)), name
+
+
+def test_a_window_keeps_nothing_alive_once_its_samples_are_dropped(normal_walking):
+    """BodyModel.advance steps a numba generator (step_forces), which holds the window's arrays; numba
+    frees them only when the generator has run to its end. A window left unfinished leaked 20 kB (a
+    tuner's worker grew to 12 GB in 15 minutes); once its samples are dropped, a window's arrays must go."""
+    import gc
+    import weakref
+
+    body = BodyModel(normal_walking)
+    try:
+        s = body.advance(np.zeros((30, 2, 9)))
+        arrays = [weakref.ref(a.base if a.base is not None else a) for a in (s.q, s.act, s.theta)]
+        assert all(r() is not None for r in arrays)
+        del s
+        gc.collect()
+        assert all(r() is None for r in arrays)
+    finally:
+        body.close()

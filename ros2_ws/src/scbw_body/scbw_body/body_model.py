@@ -219,7 +219,9 @@ def body_step_packed(i, y, u_alpha, model, window):
 def step_forces(rec_y, u_alpha, model, window):
     """The steps of a window as a generator: the k-th next() computes step k's forces Q (the
     head of window) with body_step_packed from the state that the caller has just written to
-    rec_y[k] (numba resumes a generator at a fraction of the cost of a call with arguments)."""
+    rec_y[k] (numba resumes a generator at a fraction of the cost of a call with arguments).
+    The caller must run it to its end (StopIteration): numba never frees the arrays an
+    unfinished generator holds (20 kB per window, 1.3 MB per simulated second, were leaked so)."""
     for i in range(u_alpha.shape[0]):
         body_step_packed(i, rec_y[i], u_alpha, model, window)
         yield i
@@ -328,12 +330,15 @@ class BodyModel:
         ext = self.external(self.step, n) if self.external is not None else None
         ext_f[:] = 0.0 if ext is None else ext
         rec_y = np.empty((n, 18))
-        forces = step_forces(rec_y, u_alpha, self.model, window).__next__
+        steps = step_forces(rec_y, u_alpha, self.model, window)
+        forces = steps.__next__
         read, apply_and_step = self.body.read_flat, self.body.apply_and_step
         for i in range(n):
             rec_y[i] = read()
             forces()
             apply_and_step(Q.tolist())
+        for _ in steps:     # run the generator to its end: numba keeps the arrays of an unfinished one alive
+            pass
         self.step += n
         return BodySamples(self.step - n, rec_y[:, :9], rec_y[:, 9:], rec_f[:, :, 0], rec_f[:, :, 1], rec_act, rec_F,
                            theta, theta_dot, R_t)

@@ -36,19 +36,15 @@ class SegmentalReflex:
         self.theta_th = r.theta_th.copy()
         self.sign = r.exceed_sign.copy()
         self.W_reflex = r.W_reflex_rho * r.W_reflex      # (3, 9)
-        self._theta_th_rows: dict[tuple, np.ndarray] = {}   # theta_th repeated for an input's shape
 
     def command(self, theta_pr_hat: np.ndarray, theta_th: np.ndarray | None = None) -> np.ndarray:
         """(n, 2, 9) reflex command from delayed joint angles (n, 2, 3); theta_th may be (n, 2, 3)."""
         theta_pr_hat = np.asarray(theta_pr_hat, dtype=float)
-        if theta_th is None:                  # the thresholds of the parameter file, for every sample
-            th = self._theta_th_rows.get(theta_pr_hat.shape)
-            if th is None:
-                th = self._theta_th_rows[theta_pr_hat.shape] = np.broadcast_to(self.theta_th, theta_pr_hat.shape).copy()
-        elif np.shape(theta_th) == theta_pr_hat.shape:      # per sample (n, legs, 3)
+        if theta_th is not None and np.shape(theta_th) == theta_pr_hat.shape:      # per sample (n, legs, 3)
             th = np.ascontiguousarray(theta_th, dtype=float)
-        else:                                 # one set for all samples (a copy: numba is slow to take a broadcast view)
-            th = np.broadcast_to(theta_th, theta_pr_hat.shape).copy()
+        else:                 # one set for all samples, copied to each (numba is slow to take a broadcast view)
+            th = np.empty(theta_pr_hat.shape)
+            th[...] = self.theta_th if theta_th is None else theta_th
         out = np.empty(theta_pr_hat.shape[:2] + (self.W_reflex.shape[1],))
         reflex_command(theta_pr_hat, th, self.sign, self.W_reflex, out)
         return out

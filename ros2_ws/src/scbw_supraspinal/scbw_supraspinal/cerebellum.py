@@ -107,8 +107,6 @@ class CerebroCerebellarChannel:
         self.output_scale = c.output_scale
         self.foot_placement_gain = c.foot_placement_gain
         self.W_foot_placement = c.W_foot_placement.copy()
-        self._W_C = self.output_scale * self.W_C                                          # Eq. 23, choice C19
-        self._W_fp = self.output_scale * self.foot_placement_gain * self.W_foot_placement  # addition A3
         dt = params.simulation.dt
         self.decay = math.exp(-self.i_r * dt)
         self.gain = (1.0 - self.decay) / self.i_r if self.i_r > 0 else dt
@@ -163,6 +161,8 @@ class CerebroCerebellarChannel:
         the stance leg's u_cb through W_foot_placement."""
         u_cb, R_t = np.ascontiguousarray(u_cb, dtype=float), np.ascontiguousarray(R_t, dtype=float)
         gate = R_t if stance is None else np.ascontiguousarray(stance, dtype=float)
-        u_d = np.empty(u_cb.shape + self._W_C.shape)
-        descending_into(u_cb, R_t, gate, self._W_C, self.foot_placement_gain != 0.0, self._W_fp, u_d)
+        W_C = self.output_scale * self.W_C                                          # choice C19
+        W_fp = self.output_scale * self.foot_placement_gain * self.W_foot_placement  # addition A3
+        u_d = np.empty(u_cb.shape + W_C.shape)
+        descending_into(u_cb, R_t, gate, W_C, self.foot_placement_gain != 0.0, W_fp, u_d)
         return u_d

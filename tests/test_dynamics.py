@@ -174,7 +174,7 @@ def test_the_signals_the_step_records_are_those_of_its_state_and_ground_reaction
 def test_a_window_keeps_nothing_alive_once_its_samples_are_dropped(normal_walking):
     """BodyModel.advance steps a numba generator (step_forces), which holds the window's arrays; numba
     frees them only when the generator has run to its end. A window left unfinished leaked 20 kB (a
-    tuner's worker grew to 12 GB in 15 minutes); once its samples are dropped, a window's arrays must go."""
+    tuner's worker grew to 12 GB in half an hour); once its samples are dropped, a window's arrays must go."""
     import gc
     import weakref
 

@@ -179,15 +179,19 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
 MODEL_SHAPES = ((2, 18), (4, 4), (3, 2), (3, 2), (10, 9), (16,))   # ec_x, gstate, ec_mat, geom, mus, coeffs
 WINDOW_SHAPES = ((4, 2), (2, 9), (4, 2), (2, 9), (2, 3), (2, 3), (2,))
 PER_STEP = sum(math.prod(sh) for sh in WINDOW_SHAPES)
-# offsets of the MODEL_SHAPES parts in BodyModel.model (numba freezes these globals)
-_M_EC_X, _M_GSTATE, _M_EC_MAT, _M_GEOM, _M_MUS, _M_COEFFS, _M_BOXES = \
-    np.concatenate([[0], np.cumsum([math.prod(sh) for sh in MODEL_SHAPES])]).astype(int).tolist()
 
 
-@njit
-def _block(window, o, n, a, b):
-    """The (n, a, b) block of window at offset o, and the offset after it."""
-    return window[o:o + n * a * b].reshape(n, a, b), o + n * a * b
+def packed_part(flat, o, shape):
+    """The view of shape `shape` of the packed array flat at offset o, and the offset after it:
+    the one layout code of BodyModel.model and of a window, run by Python (BodyModel's views,
+    plain numpy views) and compiled for body_step_packed (_packed_part)."""
+    size = 1
+    for extent in shape:
+        size *= extent
+    return flat[o:o + size].reshape(shape), o + size
+
+
+_packed_part = njit(packed_part)
 
 
 @njit
@@ -195,22 +199,22 @@ def body_step_packed(i, y, u_alpha, model, window):
     """body_step with its state, constants and records packed into two arrays: model (the
     layout MODEL_SHAPES, then boxes as rows of 3) and window (Q, then WINDOW_SHAPES for each
     of the n = len(u_alpha) steps)."""
-    ec_x = model[_M_EC_X:_M_GSTATE].reshape(2, 18)
-    gstate = model[_M_GSTATE:_M_EC_MAT].reshape(4, 4)
-    ec_mat = model[_M_EC_MAT:_M_GEOM].reshape(3, 2)
-    geom = model[_M_GEOM:_M_MUS].reshape(3, 2)
-    mus = model[_M_MUS:_M_COEFFS].reshape(10, 9)
-    coeffs = model[_M_COEFFS:_M_BOXES]
-    boxes = model[_M_BOXES:].reshape(-1, 3)
+    ec_x, o = _packed_part(model, 0, MODEL_SHAPES[0])
+    gstate, o = _packed_part(model, o, MODEL_SHAPES[1])
+    ec_mat, o = _packed_part(model, o, MODEL_SHAPES[2])
+    geom, o = _packed_part(model, o, MODEL_SHAPES[3])
+    mus, o = _packed_part(model, o, MODEL_SHAPES[4])
+    coeffs, o = _packed_part(model, o, MODEL_SHAPES[5])
+    boxes = model[o:].reshape(-1, 3)
     n = u_alpha.shape[0]
     Q = window[0:N_Q]
-    ext_f, o = _block(window, N_Q, n, 4, 2)
-    rec_act, o = _block(window, o, n, 2, 9)
-    rec_f, o = _block(window, o, n, 4, 2)
-    rec_F, o = _block(window, o, n, 2, 9)
-    rec_theta, o = _block(window, o, n, 2, 3)
-    rec_theta_dot, o = _block(window, o, n, 2, 3)
-    rec_R = window[o:o + 2 * n].reshape(n, 2)
+    ext_f, o = _packed_part(window, N_Q, (n,) + WINDOW_SHAPES[0])
+    rec_act, o = _packed_part(window, o, (n,) + WINDOW_SHAPES[1])
+    rec_f, o = _packed_part(window, o, (n,) + WINDOW_SHAPES[2])
+    rec_F, o = _packed_part(window, o, (n,) + WINDOW_SHAPES[3])
+    rec_theta, o = _packed_part(window, o, (n,) + WINDOW_SHAPES[4])
+    rec_theta_dot, o = _packed_part(window, o, (n,) + WINDOW_SHAPES[5])
+    rec_R, o = _packed_part(window, o, (n,) + WINDOW_SHAPES[6])
     body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext_f, Q, rec_act, rec_f, rec_F,
               rec_theta, rec_theta_dot, rec_R)
 
@@ -296,13 +300,13 @@ class BodyModel:
         # body_step's state and constants in one array (body_step_packed); the EC(s) and ground
         # states become views of it, changed in place. The ground's obstacles are fixed here.
         parts = [self.ec.x, self.ground.state, ec_mat, geom, mus, coeffs, self.ground.boxes]
-        for part, shape in zip(parts, MODEL_SHAPES):
-            assert part.shape == shape, (part.shape, shape)
+        shapes = MODEL_SHAPES + (self.ground.boxes.shape,)
+        assert tuple(a.shape for a in parts) == shapes, [a.shape for a in parts]
         self.model = np.concatenate([np.ravel(a) for a in parts])
         views, o = [], 0
-        for a in parts:
-            views.append(self.model[o:o + a.size].reshape(a.shape))
-            o += a.size
+        for shape in shapes:
+            view, o = packed_part(self.model, o, shape)
+            views.append(view)
         self.ec.x, self.ground.state, self.ec_mat, self.geom, self.mus, self.coeffs, self.ground.boxes = views
         self._fall_limits = fall_limits(params)
         self.q0, self.qd0 = initial_state(params, self.kin)
@@ -348,9 +352,8 @@ class BodyModel:
         """Q and the WINDOW_SHAPES arrays (n, ...) of a window array (body_step_packed's layout)."""
         views, o = [window[:N_Q]], N_Q
         for shape in WINDOW_SHAPES:
-            size = n * math.prod(shape)
-            views.append(window[o:o + size].reshape((n,) + shape))
-            o += size
+            view, o = packed_part(window, o, (n,) + shape)
+            views.append(view)
         return views
 
     def fall_in(self, s: BodySamples) -> tuple[int | None, bool]:

@@ -550,7 +550,8 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     loop_weight = weights.pop("loop_weight", 0.0)
     loop_all_starts = weights.pop("loop_all_starts", False)
     runs = []
-    for p in perturbed_starts(params, start_perturbation):
+    starts = perturbed_starts(params, start_perturbation)
+    for p in starts:
         cost, s = evaluate(p, duration, target_speed, **weights)
         if dt_halving and not s.get("diverged") and cost < BROKEN_COST:
             half = p.with_values({"simulation.dt": p.simulation.dt / 2.0}, origin="tuning candidate at dt/2")
@@ -564,12 +565,10 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
                  perturbed_starts=[{"cost": c, "fall_time_s": x["fall_time_s"]} for c, x in runs[1:]])
         cost = sum(c for c, _ in runs) / len(runs)
     if loop_weight and not any(x.get("diverged") for _, x in runs) and cost < BROKEN_COST:
+        by_start = [loop_terms(p, duration) for p in (starts if loop_all_starts else starts[:1])]
+        s = dict(s, loops={k: sum(t[k] for t in by_start) / len(by_start) for k in LOOP_KEYS})
         if loop_all_starts:
-            by_start = [loop_terms(p, duration) for p in perturbed_starts(params, start_perturbation)]
-            s = dict(s, loops={k: sum(t[k] for t in by_start) / len(by_start) for k in LOOP_KEYS},
-                     loops_by_start=by_start)
-        else:
-            s = dict(s, loops=loop_terms(params, duration))
+            s["loops_by_start"] = by_start
         cost += loop_weight * sum(s["loops"].values())
     return cost, s
 

@@ -51,8 +51,6 @@ class SpinalCord:
         # the last window's pattern (n, 2, 5) and cortical voluntary pulse (n, 2), for recording
         self.last_u_PG = np.zeros((0, 2, 5))
         self.last_u_p = np.zeros((0, 2))
-        self._steps: dict[int, np.ndarray] = {}     # np.arange(n) by window length n
-        self._no_u_v: dict[int, np.ndarray] = {}    # u_v = 0 (n, 2, 9) by window length n
 
     def add_pulse(self, pulse: VoluntaryPulse) -> None:
         self.pulses.append(pulse)
@@ -76,7 +74,7 @@ class SpinalCord:
             horizon = float(self.T_sp.max())
             self.pulses = [p for p in self.pulses if p.onset + p.duration + horizon >= t[0]]
         if not self.pulses and self._voluntary_line is None:
-            return self._zeros_u_v(n), None
+            return np.zeros((n, 2, 9)), None
         if self._voluntary_line is None:
             self._voluntary_line = DelayLine(np.concatenate([np.tile(self.T_sp_muscle, 2), np.tile(self.T_sp, 2)]),
                                              self.dt, np.zeros(24), start_step=step0)
@@ -96,18 +94,9 @@ class SpinalCord:
             self._voluntary_line = None      # everything has arrived; stop carrying zeros
         return np.ascontiguousarray(delayed[:, :18]).reshape(n, 2, 9), self.reflex.theta_th + delayed[:, 18:].reshape(n, 2, 3)
 
-    def _zeros_u_v(self, n: int) -> np.ndarray:
-        z = self._no_u_v.get(n)
-        if z is None:
-            z = self._no_u_v[n] = np.zeros((n, 2, 9))
-        return z
-
     def alpha_command(self, step0: int, n: int) -> np.ndarray:
         """u_alpha (n, 2, 9) for steps step0 .. step0 + n - 1 (Eqs. 26, 28)."""
-        steps = self._steps.get(n)
-        if steps is None:
-            steps = self._steps[n] = np.arange(n)
-        t = (step0 + steps) * self.dt
+        t = (step0 + np.arange(n)) * self.dt
         contact = self.contact_pr.read(step0, n) if self.pg.reset_on_contact else None
         self.last_u_PG = self.pg.pulses(t, contact)                                          # Eq. 13
         u_SP = self.pg.spinal_activation(self.last_u_PG)                                     # Eq. 14

@@ -16,7 +16,7 @@ from scbw_core.jit import njit
 from .activation import ExcitationContraction, ec_step
 from .anthropometry import Anthropometry, from_params
 from .ground import Ground, contact_signal, foot_contact, ground_reaction
-from .kinematics import N_Q, PITCH, PlanarKinematics, add_point_forces, contact_points, leg_angles, \
+from .kinematics import LEG_JOINTS_IN_Q, N_Q, PITCH, PlanarKinematics, add_point_forces, contact_points, leg_angles, \
     q_from_leg_angles
 from .knee_lock import knee_lock_torque
 from .muscles import MuscleModel, activation_terms, muscle_step
@@ -147,10 +147,9 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
     theta = rec_theta[i]
     theta_dot = rec_theta_dot[i]
     for leg in range(2):
-        b = 3 + 3 * leg
-        for j in range(3):                      # [ankle, knee, hip] from q's [hip, knee, ankle]
-            theta[leg, j] = q[b + 2 - j]
-            theta_dot[leg, j] = qd[b + 2 - j]
+        for j in range(3):                      # [ankle, knee, hip], as kinematics.leg_angles
+            theta[leg, j] = q[LEG_JOINTS_IN_Q[3 * leg + j]]
+            theta_dot[leg, j] = qd[LEG_JOINTS_IN_Q[3 * leg + j]]
         rec_R[i, leg] = foot_contact(f[2 * leg, 1], f[2 * leg + 1, 1])
     tau = np.empty((2, 3))
     muscle_step(theta, theta_dot, mus[THETA_EQ, :3], mus[A_ANKLE:A_HIP + 1], mus[KP], mus[BP],

@@ -148,8 +148,9 @@ def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext
     theta_dot = rec_theta_dot[i]
     for leg in range(2):
         for j in range(3):                      # [ankle, knee, hip], as kinematics.leg_angles
-            theta[leg, j] = q[LEG_JOINTS_IN_Q[3 * leg + j]]
-            theta_dot[leg, j] = qd[LEG_JOINTS_IN_Q[3 * leg + j]]
+            k = LEG_JOINTS_IN_Q[3 * leg + j]
+            theta[leg, j] = q[k]
+            theta_dot[leg, j] = qd[k]
         rec_R[i, leg] = foot_contact(f[2 * leg, 1], f[2 * leg + 1, 1])
     tau = np.empty((2, 3))
     muscle_step(theta, theta_dot, mus[THETA_EQ, :3], mus[A_ANKLE:A_HIP + 1], mus[KP], mus[BP],

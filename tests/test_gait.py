@@ -1,7 +1,7 @@
 """The gait of normal walking has the features of the paper's Section 3.1, on a fresh run.
 
 The acceptance numbers are asserted as the walking issue states them. The fitted gait walks
-30 s at 1.34 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
+30 s at 1.32 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
 Findings): the tests it does not pass yet are marked xfail(strict=True), so they still run,
 still report, and fail the suite the day they start passing, which is when the marker must go."""
 from __future__ import annotations
@@ -16,9 +16,6 @@ from scbw_body.kinematics import leg_angles
 
 SECONDS = 15.0
 NOT_YET = pytest.mark.xfail(strict=True, reason="the fitted gait does not have this yet (docs/MODEL.md, Findings)")
-TRANSIENT = pytest.mark.xfail(strict=True, reason="halving dt moves the hip by up to 2.69 mm in the first second "
-                              "(2 mm allowed), and halving it again by 1.35 mm, not less than half; over 30 s "
-                              "both steps walk the same gait (docs/MODEL.md, Findings)")
 
 
 @pytest.fixture(scope="module")
@@ -123,7 +120,6 @@ def test_thirty_seconds_of_normal_walking_meet_the_acceptance_numbers(normal_wal
     assert s["strikes_alternate"]
 
 
-@TRANSIENT
 def test_the_integration_converges_with_the_step(normal_walking):
     """Numerical soundness over the first second: halving dt moves the hip by less than 2 mm,
     and halving it again by less than half as much (the integration converges; what is left

@@ -177,7 +177,7 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     c_strike, ss = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert set(ss["strike"]) == {"heel_retraction_mps"} and ss["strike"]["heel_retraction_mps"] >= 0.0
     assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
-    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.73 m/s over the first 6 s (normal_walking_d3: 0.56)
+    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.55 m/s over the first 6 s (normal_walking_a3: 0.73)
     still = load_scenario("normal_walking_paper_epochs")   # stage 25's heel lands about still (docs/MODEL.md, Findings)
     _, ss = evaluate(still, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert ss["strike"]["heel_retraction_mps"] < 0.2
@@ -187,12 +187,12 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     assert ss["strike"]["heel_retraction_mps"] > 1.0 and default_heel < 0.5 * ss["strike"]["heel_retraction_mps"]
     assert c_strike - stiff_base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
     c_prop, sp = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, propulsion_timing_weight=30.0)
-    # the default turns forwards at 0.19 of stance (normative 0.53) and peaks in the impact, at 0.01 (0.87);
+    # the default turns forwards at 0.17 of stance (normative 0.53) and peaks at 0.52 (0.87) over the first 6 s;
     # normal_walking_d3 at 0.21 and 0.45-0.46: docs/MODEL.md, Findings
     assert sp["propulsion_timing"]["propulsion_onset"] > 0.2 and sp["propulsion_timing"]["propulsion_peak"] > 0.3
     assert c_prop - base == pytest.approx(30.0 * sum(sp["propulsion_timing"].values()))
     c_valley, sv = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, valley_weight=40.0)
-    # the default's foot drops to -28 deg in late swing (normal_walking_d3's to -25), below its toe-off angle: docs/MODEL.md
+    # the default's foot drops to -28 deg in late swing, 18 deg below its toe-off angle (normal_walking_a3's 23): docs/MODEL.md
     assert set(sv["valley"]) == {"push_off_excess_rad"} and sv["valley"]["push_off_excess_rad"] > np.radians(10.0)
     assert c_valley - base == pytest.approx(40.0 * sv["valley"]["push_off_excess_rad"])
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
@@ -545,7 +545,7 @@ def test_the_support_term_prices_a_body_that_comes_off_the_ground(normal_walking
     middle of the stride (the normative opposite foot's contact), below the least a human's stance leg carries
     in single support (normative_single_support: the normative band's lower edge, 0.70 BW at 28 % of the cycle
     at free speed). The default rings on the
-    ground's springs and nearly leaves it 94 ms after the impact (docs/MODEL.md, Findings: "The vertical humps
+    ground's springs and nearly leaves it after the impact (docs/MODEL.md, Findings: "The vertical humps
     are the body ringing on the ground"). No stride or a fall misses it by NO_STRIDE_MISS; evaluate prices it
     by support_weight."""
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, normative_single_support, support_terms
@@ -568,7 +568,8 @@ def test_the_support_term_prices_a_body_that_comes_off_the_ground(normal_walking
         == {"support_shortfall_bw": NO_STRIDE_MISS}
     base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
     cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, support_weight=100.0)
-    assert 0.6 < s["support"]["support_shortfall_bw"] < floor           # down to 0.05 BW: the ring's trough
+    # down to 0.12 BW in the ring's trough over the first 6 s (normal_walking_a3's: 0.05)
+    assert 0.5 < s["support"]["support_shortfall_bw"] < floor
     assert cost - base == pytest.approx(100.0 * s["support"]["support_shortfall_bw"])
 
 

@@ -35,14 +35,17 @@ def test_posture_terms_known_answers(normal_walking):
     # left leg in stance for the second half with a straight knee; swing flexion is free
     knee_r = np.where(half, -(KNEE_STANCE_MAX + 0.2), -1.2)
     knee_l = np.where(half, -1.2, 0.0)
-    lim = normal_walking.ankle_limit
+    with_A1 = normal_walking.with_values({"ankle_limit.enabled": True})   # the default walks without A1
+    lim = with_A1.ankle_limit
     ankle_r = np.where(np.arange(n) < n // 4, lim.theta_max - LIMIT_MARGIN / 2, 0.0)   # a quarter at the limit
     trunk = np.full(n, 0.25)
     q, grf_y = posture(n, knee_r, knee_l, ankle_r, trunk, half, ~half)
-    t = posture_terms(normal_walking, q, grf_y)
+    t = posture_terms(with_A1, q, grf_y)
     assert t["knee_excess_rad"] == pytest.approx(0.1)          # 0.2 over half the stance samples
     assert t["trunk_excess_rad"] == pytest.approx(0.10)         # 0.25 - 0.15
     assert t["ankle_at_limit"] == pytest.approx(0.125)          # a quarter of one leg's samples
+    without = posture_terms(with_A1.with_values({"ankle_limit.enabled": False}), q, grf_y)
+    assert without == dict(t, ankle_at_limit=0.0)               # no limit to sit at
     upright = posture_terms(normal_walking, *posture(n, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
                                                      half, ~half))
     assert upright == {"knee_excess_rad": 0.0, "trunk_excess_rad": 0.0, "ankle_at_limit": 0.0}

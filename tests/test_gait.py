@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scbw_bringup import gait, gait_features as gf
+from scbw_bringup import convergence, gait, gait_features as gf
 from scbw_bringup.headless import Simulation
 from scbw_bringup.run import summary_of
 from scbw_body.kinematics import leg_angles
@@ -123,16 +123,11 @@ def test_thirty_seconds_of_normal_walking_meet_the_acceptance_numbers(normal_wal
 def test_the_integration_converges_with_the_step(normal_walking):
     """Numerical soundness over the first second: halving dt moves the hip by less than 2 mm,
     and halving it again by less than half as much (the integration converges; what is left
-    at dt comes mostly from the ground contacts' onsets, which move by up to a step)."""
-    hips = {}
-    for dt in (0.0005, 0.00025, 0.000125):
-        sim = Simulation(normal_walking.with_values({"simulation.dt": dt}), keep_muscles=False)
-        sim.run(1.0)
-        q = sim.rec.arrays()["q"]
-        hips[dt] = q[[int(round(t / dt)) for t in (0.25, 0.5, 0.75, 0.999)], :2]
-        sim.close()
-    first, second = np.max(np.abs(hips[0.0005] - hips[0.00025])), np.max(np.abs(hips[0.00025] - hips[0.000125]))
-    assert first < 2e-3 and second < 0.5 * first, (first, second)
+    at dt comes mostly from the ground contacts' onsets, which move by up to a step).
+    `scripts/scbw convergence SCENARIO` prints the same numbers."""
+    r = convergence.hip_differences(normal_walking, duration=1.0, halvings=2)
+    assert r["times_s"] == pytest.approx([0.25, 0.5, 0.75, 0.999])
+    assert convergence.converges(r), r["max_m"]
 
 
 def test_halving_the_step_keeps_the_gait_and_its_speed(normal_walking):

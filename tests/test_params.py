@@ -115,7 +115,8 @@ def test_every_command_prints_its_help():
 
     parser = build_parser()
     commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
-    assert {"run", "bench", "pulse", "replay", "report", "tune", "sweep", "stability"} <= set(commands)
+    assert {"run", "bench", "pulse", "replay", "report", "tune", "sweep", "stability",
+            "convergence"} <= set(commands)
     assert "scbw" in parser.format_help()
     for name, sub in commands.items():
         assert sub.format_help().startswith("usage: scbw " + name), name
@@ -126,13 +127,16 @@ def test_cli_unknown_scenario():
     assert_clean_failure(proc, "unknown scenario 'no_such_scenario'", "normal_walking")
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (["--coordinate", "trunk"], "--coordinate: unknown 'trunk'"),
-    (["--cycles", "1"], "--cycles: expected a whole number >= 2"),
-    (["--eps", "0"], "argument --eps: expected a number > 0"),
+@pytest.mark.parametrize("command, args, fragment", [
+    ("stability", ["--coordinate", "trunk"], "--coordinate: unknown 'trunk'"),
+    ("stability", ["--cycles", "1"], "--cycles: expected a whole number >= 2"),
+    ("stability", ["--eps", "0"], "argument --eps: expected a number > 0"),
+    ("convergence", ["--halvings", "0"], "argument --halvings: expected a whole number > 0"),
+    ("convergence", ["--duration", "0"], "argument --duration: expected a number > 0"),
+    ("convergence", ["--duration", "abc"], "argument --duration: expected a number"),
 ])
-def test_stability_rejects_bad_command_line_values(args, fragment):
-    proc = run_cli("stability", "normal_walking", *args, timeout=120)
+def test_stability_and_convergence_reject_bad_command_line_values(command, args, fragment):
+    proc = run_cli(command, "normal_walking", *args, timeout=120)
     assert_clean_failure(proc, fragment)
     assert proc.returncode == 2
 

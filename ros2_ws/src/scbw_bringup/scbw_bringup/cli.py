@@ -6,6 +6,7 @@
     scbw bench [--json FILE] [--duration S]
     scbw tune SCENARIO [--duration S] [--generations G] [--popsize P] [--out FILE.json]
     scbw stability [SCENARIO] [--at-cycle K] [--cycles N] [--eps E] [--coordinate NAME] [--json FILE]
+    scbw convergence [SCENARIO] [--duration S] [--halvings N] [--json FILE]
     scbw sweep SCENARIO [KEY=V1,V2,... ...] [--free | --random N [--sigma S] [--seed K]] [--free-table FILE] [--grid]
                [--duration S] [--start-perturbation RAD] [--json FILE]
 
@@ -259,6 +260,14 @@ def build_parser() -> argparse.ArgumentParser:
     stab.add_argument("--coordinate", default="trunk_pitch_rate",
                       help="the body state entry perturbed, e.g. trunk_pitch_rate, hip_x_rate, right_knee")
     stab.add_argument("--json", type=output_file, help="write the result as JSON to this file")
+
+    conv = sub.add_parser("convergence", help="how the first seconds converge with the physics step: the hip's "
+                                              "position at dt, dt/2, dt/4, ... (tests/test_gait.py's integration test)")
+    conv.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, help="scenario name or file")
+    conv.add_argument("--duration", type=positive_float, default=1.0, help="simulated seconds per run (default 1)")
+    conv.add_argument("--halvings", type=positive_int, default=2,
+                      help="how many times the step is halved (default 2: dt, dt/2, dt/4)")
+    conv.add_argument("--json", type=output_file, help="write the result as JSON to this file")
     return ap
 
 
@@ -436,12 +445,33 @@ def cmd_stability(args) -> int:
     return 0
 
 
+def cmd_convergence(args) -> int:
+    from .convergence import FIRST_MAX_M, RATIO_MAX, converges, hip_differences
+
+    params = load_scenario(args.scenario)
+    r = hip_differences(params, args.duration, args.halvings)
+    r["scenario"] = params.scenario_name
+    falls = [f for f in r["fall_s"] if f is not None]
+    print(f"{r['scenario']}: the hip (x, z) over {args.duration:g} s at dt = {r['dt_s'][0] * 1e3:g} ms halved "
+          f"{args.halvings} time(s)" + (f"; runs fell at {', '.join(f'{f:.3f}' for f in falls)} s" if falls else ""))
+    print("  at t (s):              " + " ".join(f"{t:8.3f}" for t in r["times_s"]) + "      max")
+    for k, (row, m) in enumerate(zip(r["by_time_m"], r["max_m"])):
+        label = f"dt/{2 ** k} vs dt/{2 ** (k + 1)}" if k else "dt vs dt/2"
+        print(f"  {label:<22s} " + " ".join(f"{v * 1e3:8.3f}" for v in row) + f"  {m * 1e3:7.3f} mm")
+    if args.duration == 1.0:
+        print(f"  tests/test_gait.py (first < {FIRST_MAX_M * 1e3:g} mm, second < {RATIO_MAX:g} x first): "
+              + ("passes" if converges(r) else "fails"))
+    if args.json:
+        args.json.write_text(json.dumps(r, indent=2))
+    return 0
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return {"run": cmd_run, "bench": cmd_bench, "tune": cmd_tune, "pulse": cmd_pulse,
                 "replay": cmd_replay, "report": cmd_report, "stability": cmd_stability,
-                "sweep": cmd_sweep}[args.command](args)
+                "sweep": cmd_sweep, "convergence": cmd_convergence}[args.command](args)
     except ParamError as exc:
         print(f"scbw: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -256,3 +256,22 @@ def test_knee_lowest_after_peak_says_how_far_a_locked_knee_is_from_flexing():
     assert gf.knee_lowest_after_peak(deg(ramp(2.0, 6.0, 4.0))) == pytest.approx(deg(4.0))
     assert gf.knee_lowest_after_peak(deg(ramp(-16.0, 3.0, -8.0))) == pytest.approx(deg(-8.0))   # the landing flexion is before the peak
     assert gf.knee_lowest_after_peak(np.zeros(0)) == gf.KNEE_STRAIGHT
+
+
+def test_scbw_convergence_prints_and_writes_the_hip_differences(tmp_path):
+    """`scbw convergence` (the integration test's numbers, for any scenario): one line per halving,
+    and the same differences in its JSON, each a real, small number of metres."""
+    import json
+
+    from conftest import run_cli
+
+    out = tmp_path / "c.json"
+    proc = run_cli("convergence", "normal_walking", "--duration", "0.5", "--halvings", "2", "--json", str(out),
+                   timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "dt vs dt/2" in proc.stdout and "dt/2 vs dt/4" in proc.stdout
+    r = json.loads(out.read_text())
+    assert r["dt_s"] == pytest.approx([5e-4, 2.5e-4, 1.25e-4])
+    assert r["times_s"] == pytest.approx([0.125, 0.25, 0.375, 0.499])
+    assert len(r["max_m"]) == 2 and all(0.0 < m < 0.01 for m in r["max_m"]), r["max_m"]
+    assert r["fall_s"] == [None, None, None]

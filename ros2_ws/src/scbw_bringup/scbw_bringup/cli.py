@@ -458,7 +458,7 @@ def cmd_convergence(args) -> int:
     for k, (row, m) in enumerate(zip(r["by_time_m"], r["max_m"])):
         label = f"dt/{2 ** k} vs dt/{2 ** (k + 1)}" if k else "dt vs dt/2"
         print(f"  {label:<22s} " + " ".join(f"{v * 1e3:8.3f}" for v in row) + f"  {m * 1e3:7.3f} mm")
-    if args.duration == 1.0:
+    if args.duration == 1.0 and args.halvings >= 2:
         print(f"  tests/test_gait.py (first < {FIRST_MAX_M * 1e3:g} mm, second < {RATIO_MAX:g} x first): "
               + ("passes" if converges(r) else "fails"))
     if args.json:

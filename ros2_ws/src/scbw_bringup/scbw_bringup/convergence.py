@@ -1,5 +1,5 @@
 """How a walk's first seconds converge with the physics step (numerical soundness; docs/MODEL.md,
-"The time step"): the same scenario is run at dt, dt/2, dt/4, ... from Appendix C's start, and the
+choice C17): the same scenario is run at dt, dt/2, dt/4, ... from Appendix C's start, and the
 hip's position (x, z) is compared between consecutive steps at a few instants. An integration that
 converges moves the hip less at each halving, by half or less for a first-order scheme; what is left
 at dt comes mostly from the ground contacts' onsets, which move by up to a step.

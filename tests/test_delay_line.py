@@ -64,3 +64,27 @@ def test_blocks_pushed_side_by_side_are_the_concatenated_push():
     with pytest.raises(ValueError, match="do not make 16 channels"):
         blocks.push_blocks(3000, theta, theta_dot[:15], pitch, pitch_rate, contact)   # 15 samples beside 30
     blocks.push_blocks(3000, theta, theta_dot, pitch, pitch_rate, contact)  # a refused push pushed nothing
+
+
+def test_a_decimated_line_returns_the_values_of_every_r_th_step():
+    """DelayLine.decimated (Simulation.coarsened): a line of 4 dt, taken from a line of dt after
+    1200 steps, returns at its step k exactly what the fine line returns at step 4 k, from the
+    history it was given and from what is pushed after (every 4th sample)."""
+    rng = np.random.default_rng(2)
+    delays = [0.020, 0.030, 0.040, 0.0]                     # 40, 60, 80, 0 steps of dt: whole in 4 dt
+    x = rng.normal(size=(2000, 4))
+    fine = DelayLine(delays, DT, initial=x[0], capacity=300)          # a ring the pushes wrap around
+    for w0 in range(0, 1200, 40):
+        fine.push(w0, x[w0:w0 + 40])
+    coarse = fine.decimated(4)
+    assert coarse.next_step == 300 and coarse.delay_steps.tolist() == [10, 15, 20, 0]
+    d = np.array([40, 60, 80, 0])
+    for w0 in range(1200, 2000, 40):                       # windows of 40 fine steps, 10 coarse ones
+        fine.push(w0, x[w0:w0 + 40])
+        coarse.push(w0 // 4, x[w0:w0 + 40:4])
+        got = coarse.read(w0 // 4, 10)
+        assert np.array_equal(got, fine.read(w0, 40)[::4])
+        steps = np.arange(w0, w0 + 40, 4)
+        assert np.array_equal(got, x[steps[:, None] - d[None, :], np.arange(4)[None, :]])
+    with pytest.raises(ValueError, match="every 3-th step"):
+        fine.decimated(3)                                   # 40 steps is not a multiple of 3

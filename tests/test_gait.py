@@ -121,13 +121,14 @@ def test_thirty_seconds_of_normal_walking_meet_the_acceptance_numbers(normal_wal
 
 
 def test_the_integration_converges_with_the_step(normal_walking):
-    """Numerical soundness over the first second: halving dt moves the hip by less than 2 mm,
-    and halving it again by less than half as much (the integration converges; what is left
-    at dt comes mostly from the ground contacts' onsets, which move by up to a step).
-    `scripts/scbw convergence SCENARIO` prints the same numbers."""
-    r = convergence.hip_differences(normal_walking, duration=1.0, halvings=2)
-    assert r["times_s"] == pytest.approx([0.25, 0.5, 0.75, 0.999])
-    assert convergence.converges(r), r["max_m"]
+    """Numerical soundness, the step's own error (choice C17): from 16 states over one cycle of the
+    settled walk, copies run 0.1 s at dt, dt/2 and dt/4 move the hip apart by less than 0.5 mm
+    (RMS, dt against dt/2), and halving the step shrinks that by 40 % or more (observed order
+    above 0.75; first order is 1). `scripts/scbw convergence SCENARIO --local` prints the same."""
+    r = convergence.local_step_error(normal_walking)
+    assert len(r["starts_s"]) == convergence.POINTS and r["fall_s"] is None
+    assert r["starts_s"][0] == pytest.approx(convergence.SETTLE_S)
+    assert convergence.local_converges(r), (r["rms_m"], r["observed_order"])
 
 
 def test_halving_the_step_keeps_the_gait_and_its_speed(normal_walking):
@@ -258,20 +259,28 @@ def test_knee_lowest_after_peak_says_how_far_a_locked_knee_is_from_flexing():
     assert gf.knee_lowest_after_peak(np.zeros(0)) == gf.KNEE_STRAIGHT
 
 
-def test_scbw_convergence_prints_and_writes_the_hip_differences(tmp_path):
-    """`scbw convergence` (the integration test's numbers, for any scenario): one line per halving,
-    and the same differences in its JSON, each a real, small number of metres."""
+@pytest.mark.parametrize("local", [False, True], ids=["from the start", "local"])
+def test_scbw_convergence_prints_and_writes_the_hip_differences(tmp_path, local, normal_walking):
+    """`scbw convergence` (for any scenario; with --local the integration test's numbers): one line
+    per halving, and the same differences in its JSON, each a real, small number of metres."""
     import json
 
     from conftest import run_cli
 
     out = tmp_path / "c.json"
-    proc = run_cli("convergence", "normal_walking", "--duration", "0.5", "--halvings", "2", "--json", str(out),
-                   timeout=300)
+    mode = ["--local", "--points", "4", "--horizon", "0.05"] if local else ["--duration", "0.5"]
+    proc = run_cli("convergence", "normal_walking", *mode, "--halvings", "2", "--json", str(out), timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "dt vs dt/2" in proc.stdout and "dt/2 vs dt/4" in proc.stdout
     r = json.loads(out.read_text())
     assert r["dt_s"] == pytest.approx([5e-4, 2.5e-4, 1.25e-4])
-    assert r["times_s"] == pytest.approx([0.125, 0.25, 0.375, 0.499])
     assert len(r["max_m"]) == 2 and all(0.0 < m < 0.01 for m in r["max_m"]), r["max_m"]
-    assert r["fall_s"] == [None, None, None]
+    if local:
+        assert "observed order" in proc.stdout and "tests/test_gait.py" not in proc.stdout   # not the test's settings
+        period = 1.0 / normal_walking.pattern_generator.f_PG          # 4 states over one cycle, on steps of dt
+        assert np.diff(r["starts_s"]) == pytest.approx([period / 4] * 3, abs=normal_walking.simulation.dt)
+        assert len(r["observed_order"]) == 1 and 0.5 < r["observed_order"][0] < 2.0
+        assert r["fall_s"] is None
+    else:
+        assert r["times_s"] == pytest.approx([0.125, 0.25, 0.375, 0.499])
+        assert r["fall_s"] == [None, None, None]

@@ -134,6 +134,9 @@ def test_cli_unknown_scenario():
     ("convergence", ["--halvings", "0"], "argument --halvings: expected a whole number > 0"),
     ("convergence", ["--duration", "0"], "argument --duration: expected a number > 0"),
     ("convergence", ["--duration", "abc"], "argument --duration: expected a number"),
+    ("convergence", ["--local", "--duration", "2"], "--duration: not with --local"),
+    ("convergence", ["--points", "3"], "--points: only with --local"),
+    ("convergence", ["--local", "--horizon", "0"], "argument --horizon: expected a number > 0"),
 ])
 def test_stability_and_convergence_reject_bad_command_line_values(command, args, fragment):
     proc = run_cli(command, "normal_walking", *args, timeout=120)

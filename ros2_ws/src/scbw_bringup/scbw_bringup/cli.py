@@ -7,6 +7,7 @@
     scbw tune SCENARIO [--duration S] [--generations G] [--popsize P] [--out FILE.json]
     scbw stability [SCENARIO] [--at-cycle K] [--cycles N] [--eps E] [--coordinate NAME] [--json FILE]
     scbw convergence [SCENARIO] [--duration S] [--halvings N] [--json FILE]
+    scbw convergence [SCENARIO] --local [--settle S] [--points N] [--horizon S] [--halvings N] [--json FILE]
     scbw sweep SCENARIO [KEY=V1,V2,... ...] [--free | --random N [--sigma S] [--seed K]] [--free-table FILE] [--grid]
                [--duration S] [--start-perturbation RAD] [--json FILE]
 
@@ -261,12 +262,23 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the body state entry perturbed, e.g. trunk_pitch_rate, hip_x_rate, right_knee")
     stab.add_argument("--json", type=output_file, help="write the result as JSON to this file")
 
-    conv = sub.add_parser("convergence", help="how the first seconds converge with the physics step: the hip's "
-                                              "position at dt, dt/2, dt/4, ... (tests/test_gait.py's integration test)")
+    conv = sub.add_parser("convergence", help="how the walk converges with the physics step: the hip's position "
+                                              "at dt, dt/2, dt/4, ... over the first seconds, or with --local from "
+                                              "the same states along the walk (tests/test_gait.py's integration test)")
     conv.add_argument("scenario", nargs="?", default=DEFAULT_SCENARIO, help="scenario name or file")
-    conv.add_argument("--duration", type=positive_float, default=1.0, help="simulated seconds per run (default 1)")
+    conv.add_argument("--duration", type=positive_float,
+                      help="simulated seconds per run from Appendix C's start (default 1; not with --local)")
     conv.add_argument("--halvings", type=positive_int, default=2,
                       help="how many times the step is halved (default 2: dt, dt/2, dt/4)")
+    conv.add_argument("--local", action="store_true",
+                      help="the step's own error: copies of the same states along the walk run a short while "
+                           "at each step, and the observed order of accuracy is printed")
+    conv.add_argument("--settle", type=non_negative_float,
+                      help="with --local: simulated seconds before the first state (default 3, convergence.SETTLE_S)")
+    conv.add_argument("--points", type=positive_int,
+                      help="with --local: states over one pattern-generator cycle (default 16, convergence.POINTS)")
+    conv.add_argument("--horizon", type=positive_float,
+                      help="with --local: how long each copy runs, s (default 0.1, convergence.HORIZON_S)")
     conv.add_argument("--json", type=output_file, help="write the result as JSON to this file")
     return ap
 
@@ -445,22 +457,49 @@ def cmd_stability(args) -> int:
     return 0
 
 
-def cmd_convergence(args) -> int:
-    from .convergence import FIRST_MAX_M, RATIO_MAX, converges, hip_differences
+def halving_label(k: int) -> str:
+    """'dt vs dt/2', 'dt/2 vs dt/4', ...: the k-th halving of the step."""
+    return f"dt/{2 ** k} vs dt/{2 ** (k + 1)}" if k else "dt vs dt/2"
 
+
+def cmd_convergence(args) -> int:
+    from . import convergence as cv
+
+    local_only = [f"--{k}" for k in ("settle", "points", "horizon") if getattr(args, k) is not None]
+    if args.local and args.duration is not None or local_only and not args.local:
+        wrong = "--duration" if args.local else ", ".join(local_only)
+        print(f"scbw convergence: error: {wrong}: " + ("not with --local (its copies run --horizon s each)"
+              if args.local else "only with --local"), file=sys.stderr)
+        return EXIT_BAD_INPUT
     params = load_scenario(args.scenario)
-    r = hip_differences(params, args.duration, args.halvings)
-    r["scenario"] = params.scenario_name
-    falls = [f for f in r["fall_s"] if f is not None]
-    print(f"{r['scenario']}: the hip (x, z) over {args.duration:g} s at dt = {r['dt_s'][0] * 1e3:g} ms halved "
-          f"{args.halvings} time(s)" + (f"; runs fell at {', '.join(f'{f:.3f}' for f in falls)} s" if falls else ""))
-    print("  at t (s):              " + " ".join(f"{t:8.3f}" for t in r["times_s"]) + "      max")
-    for k, (row, m) in enumerate(zip(r["by_time_m"], r["max_m"])):
-        label = f"dt/{2 ** k} vs dt/{2 ** (k + 1)}" if k else "dt vs dt/2"
-        print(f"  {label:<22s} " + " ".join(f"{v * 1e3:8.3f}" for v in row) + f"  {m * 1e3:7.3f} mm")
-    if args.duration == 1.0 and args.halvings >= 2:
-        print(f"  tests/test_gait.py (first < {FIRST_MAX_M * 1e3:g} mm, second < {RATIO_MAX:g} x first): "
-              + ("passes" if converges(r) else "fails"))
+    if args.local:
+        args.settle = cv.SETTLE_S if args.settle is None else args.settle
+        args.points = cv.POINTS if args.points is None else args.points
+        args.horizon = cv.HORIZON_S if args.horizon is None else args.horizon
+        r = cv.local_step_error(params, args.settle, args.points, args.horizon, args.halvings)
+        r["scenario"] = params.scenario_name
+        fell = f"; the reference run fell at {r['fall_s']:.3f} s" if r["fall_s"] is not None else ""
+        print(f"{r['scenario']}: the hip (x, z) {args.horizon:g} s after each of {len(r['starts_s'])} of "
+              f"{args.points} states from {args.settle:g} s on, run at dt = {r['dt_s'][0] * 1e3:g} ms halved "
+              f"{args.halvings} time(s){fell}")
+        print("                            RMS       max (mm)")
+        for k, (rms, m) in enumerate(zip(r["rms_m"], r["max_m"])):
+            order = f"   observed order {r['observed_order'][k - 1]:.2f}" if k else ""
+            print(f"  {halving_label(k):<22s} {rms * 1e3:8.4f}  {m * 1e3:8.4f}{order}")
+        defaults = (args.settle, args.points, args.horizon) == (cv.SETTLE_S, cv.POINTS, cv.HORIZON_S)
+        if defaults and args.halvings >= 2:
+            print(f"  tests/test_gait.py (RMS at dt < {cv.RMS_MAX_M * 1e3:g} mm, each order > {cv.ORDER_MIN:g}): "
+                  + ("passes" if cv.local_converges(r) else "fails"))
+    else:
+        args.duration = 1.0 if args.duration is None else args.duration
+        r = cv.hip_differences(params, args.duration, args.halvings)
+        r["scenario"] = params.scenario_name
+        falls = [f for f in r["fall_s"] if f is not None]
+        print(f"{r['scenario']}: the hip (x, z) over {args.duration:g} s at dt = {r['dt_s'][0] * 1e3:g} ms halved "
+              f"{args.halvings} time(s)" + (f"; runs fell at {', '.join(f'{f:.3f}' for f in falls)} s" if falls else ""))
+        print("  at t (s):              " + " ".join(f"{t:8.3f}" for t in r["times_s"]) + "      max")
+        for k, (row, m) in enumerate(zip(r["by_time_m"], r["max_m"])):
+            print(f"  {halving_label(k):<22s} " + " ".join(f"{v * 1e3:8.3f}" for v in row) + f"  {m * 1e3:7.3f} mm")
     if args.json:
         args.json.write_text(json.dumps(r, indent=2))
     return 0

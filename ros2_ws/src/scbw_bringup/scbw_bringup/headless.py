@@ -122,5 +122,42 @@ class Simulation:
                 next_report += progress_every
         self.wall_time = time.perf_counter() - t_wall0
 
+    def coarsened(self, r: int, keep_muscles: bool = False) -> "Simulation":
+        """A new run that goes on from this one's present state with r times its step (r = 1: a
+        copy): the body's q, qdot, EC(s) and ground states as they are, every delay line holding
+        this run's values at every r-th step, the cerebellar integrators and gates as they are.
+        It starts where this run is, with an empty recording; from the same state, the two then
+        differ only by the step (scbw_bringup.convergence.local_step_error). This run's present
+        step must be a multiple of r, and no voluntary pulse may be on its way (it would have
+        to be re-scheduled)."""
+        if self.spinal.pulses or self.spinal._voluntary_line is not None:
+            raise ValueError("a run with a voluntary pulse on its way cannot be coarsened")
+        params = self.params.with_values({"simulation.dt": r * self.dt}, origin="coarsened: the step times r")
+        new = Simulation(params, keep_muscles=keep_muscles)
+        if self.body.step % r:
+            new.close()
+            raise ValueError(f"step {self.body.step} is not a whole number of steps of {r} times the step")
+        b, nb = self.body, new.body
+        q, qd = b.body.read()
+        nb.body.reset(q, qd)
+        nb.step = b.step // r
+        nb.ec.x[:] = b.ec.x                     # views into the packed model array: copied in place
+        nb.ground.state[:] = b.ground.state
+        sp, nsp = self.spinal, new.spinal
+        nsp.theta_pr, nsp.contact_pr, nsp.u_desc = (line.decimated(r) for line in
+                                                    (sp.theta_pr, sp.contact_pr, sp.u_desc))
+        for name in ("leg_phase0", "_last_contact", "_last_reset"):     # addition A2's state, if any
+            if hasattr(sp.pg, name):
+                setattr(nsp.pg, name, np.copy(getattr(sp.pg, name)))
+        su, nsu = self.supra, new.supra
+        nsu.theta_spr, nsu.trunk_contact = su.theta_spr.decimated(r), su.trunk_contact.decimated(r)
+        nsu.cb.x_cb[:] = su.cb.x_cb
+        nsu.cb.x_cb_switched[:] = su.cb.x_cb_switched
+        nsu.touchdown = su.touchdown / r
+        nsu.R_prev = np.copy(su.R_prev)
+        nsu.cb_leg = su.cb_leg
+        new.window = nb.step // new.N
+        return new
+
     def close(self) -> None:
         self.body.close()

@@ -83,6 +83,22 @@ class DelayLine:
         self.next_step += n
         return rows
 
+    def decimated(self, r: int) -> "DelayLine":
+        """This line as one of r times the step: the new line's step k is this line's step r k,
+        its delays are these over r, and it holds the history of every r-th step, so that it
+        returns exactly this line's values at those steps (Simulation.coarsened). The steps
+        pushed so far and every delay must be whole multiples of r."""
+        if r < 1 or self.next_step % r or np.any(self.delay_steps % r):
+            raise ValueError(f"delay line: cannot take every {r}-th step of delays "
+                             f"{self.delay_steps.tolist()} steps at step {self.next_step}")
+        start = self.next_step // r
+        # delays given in steps (dt = 1): the new line's steps
+        line = DelayLine(self.delay_steps // r, 1.0, np.zeros(self.width), start_step=start,
+                         capacity=self._buf.shape[0])
+        steps = r * np.arange(start - line._dmax, start)                   # this line's steps of the history
+        line._buf[:line._dmax] = self._buf[steps - self._base]
+        return line
+
     def read(self, first_step: int, n: int) -> np.ndarray:
         """The delayed signal at steps first_step .. first_step + n - 1, shape (n, width)."""
         row = first_step - self._base

@@ -1,7 +1,7 @@
 """The gait of normal walking has the features of the paper's Section 3.1, on a fresh run.
 
 The acceptance numbers are asserted as the walking issue states them. The fitted gait walks
-30 s at 1.32 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
+30 s at 1.20 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
 Findings): the tests it does not pass yet are marked xfail(strict=True), so they still run,
 still report, and fail the suite the day they start passing, which is when the marker must go."""
 from __future__ import annotations

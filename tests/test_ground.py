@@ -110,9 +110,10 @@ def test_a_straight_legged_landing_rings_on_the_ground_springs(normal_walking):
     with Appendix B's values) whose force falls from its peak to its trough in half a damped period,
     pi / omega_d (86 ms), and stiffer ground shortens it as 1 / sqrt(K_gy). The body made rigid lands
     that way to within 1 % (0.3 %). With its joints free and the walking scenario's muscles passive, a
-    straight-legged landing still does, to within 10 % (6-8 % slower: the joints give a little in
-    series with the ground) (docs/MODEL.md, Findings: "The vertical humps are the body ringing on the
-    ground")."""
+    straight-legged landing still does, to within 12 %, and more slowly than the rigid body: the joints
+    give a little in series with the ground (the default, stage 87's fit: 10.2 % slower, 7.2 % on the
+    stiffer ground; stage 85's fit, the default until 2026-12-23, 9.0 % and 6.3 %) (docs/MODEL.md,
+    Findings: "The vertical humps are the body ringing on the ground")."""
     from conftest import locked_body
     from scbw_body.body_model import BodyModel
     from scbw_body.kinematics import q_from_leg_angles
@@ -126,10 +127,13 @@ def test_a_straight_legged_landing_rings_on_the_ground_springs(normal_walking):
         zeta = 4 * B_gy / (2 * np.sqrt(4 * K_gy * M))
         half_period = np.pi / (np.sqrt(4 * K_gy / M) * np.sqrt(1 - zeta ** 2))
         try:
-            for body, tol in ((rigid, 0.01), (free, 0.10)):
+            falls = []
+            for body, tol in ((rigid, 0.01), (free, 0.12)):
                 peak, fall, trough = landing_ring(body, p, v_down=0.3)
                 assert fall == pytest.approx(half_period, rel=tol), (K_gy, body is rigid)
                 assert peak > 1.5 and trough < 0.8, (peak, trough)      # an impact, then most of it springs back
+                falls.append(fall)
+            assert falls[1] > falls[0], falls                          # the joints in series: softer, slower
         finally:
             rigid.close()
             free.close()

@@ -356,6 +356,16 @@ class BodyModel:
             views.append(view)
         return views
 
+    def take_state(self, other: "BodyModel", r: int) -> None:
+        """Go on from `other`'s present state, other's step being 1/r of this body's
+        (Simulation.coarsened): q, qdot, the EC(s) states (the filters' continuous states, the
+        same at any step) and the ground contacts' stick/slip states, at step other.step / r."""
+        q, qd = other.body.read()
+        self.body.reset(q, qd)
+        self.step = other.step // r
+        self.ec.x[:] = other.ec.x                  # views into the packed model array: copied in place
+        self.ground.state[:] = other.ground.state
+
     def fall_in(self, s: BodySamples) -> tuple[int | None, bool]:
         """(index of the first sample of s where the body has fallen, diverged?) or (None, False)."""
         return fall_index(s.q, s.qd, self.params, self._fall_limits)

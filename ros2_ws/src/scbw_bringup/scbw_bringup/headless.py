@@ -130,33 +130,16 @@ class Simulation:
         differ only by the step (scbw_bringup.convergence.local_step_error). This run's present
         step must be a multiple of r, and no voluntary pulse may be on its way (it would have
         to be re-scheduled)."""
-        if self.spinal.pulses or self.spinal._voluntary_line is not None:
+        if self.spinal.voluntary_pending:
             raise ValueError("a run with a voluntary pulse on its way cannot be coarsened")
+        if self.body.step % r:
+            raise ValueError(f"step {self.body.step} is not a whole number of steps of {r} times the step")
         params = self.params.with_values({"simulation.dt": r * self.dt}, origin="coarsened: the step times r")
         new = Simulation(params, keep_muscles=keep_muscles)
-        if self.body.step % r:
-            new.close()
-            raise ValueError(f"step {self.body.step} is not a whole number of steps of {r} times the step")
-        b, nb = self.body, new.body
-        q, qd = b.body.read()
-        nb.body.reset(q, qd)
-        nb.step = b.step // r
-        nb.ec.x[:] = b.ec.x                     # views into the packed model array: copied in place
-        nb.ground.state[:] = b.ground.state
-        sp, nsp = self.spinal, new.spinal
-        nsp.theta_pr, nsp.contact_pr, nsp.u_desc = (line.decimated(r) for line in
-                                                    (sp.theta_pr, sp.contact_pr, sp.u_desc))
-        for name in ("leg_phase0", "_last_contact", "_last_reset"):     # addition A2's state, if any
-            if hasattr(sp.pg, name):
-                setattr(nsp.pg, name, np.copy(getattr(sp.pg, name)))
-        su, nsu = self.supra, new.supra
-        nsu.theta_spr, nsu.trunk_contact = su.theta_spr.decimated(r), su.trunk_contact.decimated(r)
-        nsu.cb.x_cb[:] = su.cb.x_cb
-        nsu.cb.x_cb_switched[:] = su.cb.x_cb_switched
-        nsu.touchdown = su.touchdown / r
-        nsu.R_prev = np.copy(su.R_prev)
-        nsu.cb_leg = su.cb_leg
-        new.window = nb.step // new.N
+        new.body.take_state(self.body, r)
+        new.spinal.take_state(self.spinal, r)
+        new.supra.take_state(self.supra, r)
+        new.window = new.body.step // new.N
         return new
 
     def close(self) -> None:

@@ -54,6 +54,14 @@ class PatternGenerator:
         self.leg_phase0 = np.array([pg.leading_leg_phase + 0.5, pg.leading_leg_phase])  # [right, left]
         self.W_PG = pg.W_PG.copy()          # (5, 9): row i distributes u_PG,i to the nine muscles
 
+    def take_state(self, other: "PatternGenerator") -> None:
+        """Go on with `other`'s phases: its legs' phase offsets and addition A2's last contacts and
+        resets (times in s, so the same at any step)."""
+        self.leg_phase0 = np.copy(other.leg_phase0)
+        for name in ("_last_contact", "_last_reset"):
+            if hasattr(other, name):
+                setattr(self, name, np.copy(getattr(other, name)))
+
     def phase(self, t) -> np.ndarray:
         """(n, 2) gait-cycle phase in [0, 1) of [right, left] at times t (s)."""
         t = np.asarray(t, dtype=float).reshape(-1, 1)

@@ -51,6 +51,18 @@ class Supraspinal:
         self.one_channel = params.cerebrocerebellum.channels == "stance_leg"     # choice C21
         self.cb_leg = 1 if self.R_prev[0] <= 0.0 < self.R_prev[1] else 0       # the leg it reads: the one down
 
+    def take_state(self, other: "Supraspinal", r: int) -> None:
+        """Go on from `other`'s present state, other's step being 1/r of this one's
+        (Simulation.coarsened): its delay lines taken every r-th step (DelayLine.decimated), the
+        cerebellar integrators x_cb (continuous states, the same at any step) and the gates'
+        memory (the last touch-downs, in this system's steps)."""
+        self.theta_spr, self.trunk_contact = other.theta_spr.decimated(r), other.trunk_contact.decimated(r)
+        self.cb.x_cb[:] = other.cb.x_cb
+        self.cb.x_cb_switched[:] = other.cb.x_cb_switched
+        self.touchdown = other.touchdown / r
+        self.R_prev = np.copy(other.R_prev)
+        self.cb_leg = other.cb_leg
+
     def push_body(self, step0: int, theta, theta_dot, theta_tr, theta_tr_dot, R_t) -> None:
         n = theta.shape[0]
         if self.shank_reading:                  # choice C27: Eq. 18's theta_a as the shank's pitch

@@ -128,7 +128,8 @@ def local_step_error(params, settle_s: float = SETTLE_S, points: int = POINTS, h
     h = np.array(hips).reshape(len(hips), halvings + 1, 2)
     by_start = np.max(np.abs(np.diff(h, axis=1)), axis=2).T if len(hips) else np.zeros((halvings, 0))
     rms = [float(np.sqrt(np.mean(d ** 2))) if d.size else float("nan") for d in by_start]
-    order = [float(np.log2(a / b)) if b > 0 else float("inf") for a, b in zip(rms, rms[1:])]
+    order = [float(np.log2(a / b)) if np.isfinite(a) and np.isfinite(b) and a > 0 and b > 0 else float("nan")
+             for a, b in zip(rms, rms[1:])]
     return {"dt_s": dts, "starts_s": starts, "points": points, "horizon_s": horizon_s,
             "by_start_m": [[float(v) for v in d] for d in by_start], "rms_m": rms,
             "max_m": [float(np.max(d)) if d.size else float("nan") for d in by_start],

@@ -137,8 +137,16 @@ def test_cli_unknown_scenario():
     ("convergence", ["--local", "--duration", "2"], "--duration: not with --local"),
     ("convergence", ["--points", "3"], "--points: only with --local"),
     ("convergence", ["--local", "--horizon", "0"], "argument --horizon: expected a number > 0"),
+    ("run", ["--headless", "--change", "abc", "vestibulospinal.output_scale=0"], "--change: expected a time in seconds"),
+    ("run", ["--headless", "--duration", "2", "--change", "3", "vestibulospinal.output_scale=0"],
+     "between 0 and the run's 2 s, got '3'"),
+    ("run", ["--headless", "--change", "1", "delays.T_sp[0]=0.02"], "delays.T_sp[0]: cannot change during a run"),
+    ("run", ["--headless", "--change", "1", "cerebrocerebellum.W_Cx=0"], "unknown key 'cerebrocerebellum.W_Cx'"),
+    ("run", ["--headless", "--change", "1", "vestibulospinal.output_scale=-1"], "vestibulospinal.output_scale"),
+    ("run", ["--headless", "--change", "1", "vestibulospinal.output_scale=1,2"], "expected one value, KEY=V"),
+    ("run", ["--change", "1", "vestibulospinal.output_scale=0"], "--change needs --headless"),
 ])
-def test_stability_and_convergence_reject_bad_command_line_values(command, args, fragment):
+def test_commands_reject_bad_command_line_values(command, args, fragment):
     proc = run_cli(command, "normal_walking", *args, timeout=120)
     assert_clean_failure(proc, fragment)
     assert proc.returncode == 2

@@ -2,6 +2,8 @@
 bad files refused with a clear message."""
 from __future__ import annotations
 
+import dataclasses
+
 import json
 import subprocess
 import sys
@@ -164,6 +166,22 @@ def test_the_com_channel_is_recomputed_from_a_recording_to_the_bit(tmp_path):
     assert c["rate_over_position"] > 5.0
     assert c["stance_u_d_VA_mean"] > 0.0 > c["stance_u_d_TA_mean"]
     assert "rate_over_position" in (tmp_path / "rep" / "index.html").read_text()
+
+
+def test_the_com_channel_follows_a_change_during_the_run(tmp_path):
+    """A run that changed the cerebellar channel's scale (C19) at 1.2345 s, inside a window: the report
+    recomputes u_desc with the old value up to then and the new one after, to the bit."""
+    path = tmp_path / "changed.mcap"
+    run_headless(load_scenario("normal_walking"), 2.5, progress=False, out=path,
+                 changes=[(1.2345, {"cerebrocerebellum.output_scale": 4.0})])
+    run = load_run(path)
+    assert run.changes == [(2469, {"cerebrocerebellum.output_scale": 4.0})]
+    cb = com_channel(run)
+    recorded = muscle_run(read_messages(path)[0], "/scbw/u_desc")
+    assert np.array_equal(cb["u_desc"], recorded)
+    unchanged = com_channel(dataclasses.replace(run, changes=[]))
+    assert np.array_equal(unchanged["u_desc"][:2469], recorded[:2469])
+    assert not np.array_equal(unchanged["u_desc"][2469:], recorded[2469:])
 
 
 def test_shifted_joint_curves_lower_the_correlation_and_compare_measures_the_difference(tmp_path, params):

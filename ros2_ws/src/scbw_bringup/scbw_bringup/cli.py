@@ -155,6 +155,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=output_file, help="MCAP recording (graph default: runs/SCENARIO-DATE-TIME.mcap; "
                                                      "headless: none unless given)")
     run.add_argument("--quiet", action="store_true", help="no progress lines")
+    run.add_argument("--change", nargs=2, action="append", metavar=("T", "KEY=V"), default=[],
+                     help="with --headless: from T s on, the run goes on with this value (e.g. --change 5 "
+                          "cerebrocerebellum.output_scale=4); repeat for more values or times")
 
     bench = sub.add_parser("bench", help="real-time factors: headless model and bare engine loop")
     bench.add_argument("--json", type=output_file, help="write the figures as JSON to this file")
@@ -283,13 +286,44 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def run_changes(args, params, duration: float) -> list[tuple[float, dict]]:
+    """`scbw run --change T KEY=V ...` as [(t, {key: value})] in time order; a ParamError names what
+    is wrong (a time outside the run, a KEY=V that is not one number, a key that cannot change mid-run)."""
+    from .headless import check_changeable
+    from .sweep import parse_spec
+
+    by_time: dict[float, dict] = {}
+    for t_text, spec in args.change:
+        try:
+            t = float(t_text)
+        except ValueError:
+            t = math.nan
+        if not (math.isfinite(t) and 0.0 < t < duration):
+            raise ParamError(f"run: --change: expected a time in seconds between 0 and the run's {duration:g} s, "
+                             f"got '{t_text}'")
+        key, values = parse_spec(spec, "run: --change")
+        if len(values) != 1:
+            raise ParamError(f"run: --change: '{spec}': expected one value, KEY=V")
+        check_changeable([key], "run: --change")
+        by_time.setdefault(t, {})[key] = values[0]
+    changes = sorted(by_time.items())
+    for t, values in changes:          # each change applies to what the run has then: check them in turn
+        params = params.with_values(values, origin=f"run: --change at {t:g} s")
+    return changes
+
+
 def cmd_run(args) -> int:
     params = load_scenario(args.scenario)
     duration = args.duration or params.duration_s or 30.0
     code = 0
+    if args.change and not args.headless:
+        print("scbw run: error: --change needs --headless (the graph's nodes load their parameters once)",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.headless:
         from .run import run_headless
-        summary = run_headless(params, duration, progress=not args.quiet, out=args.out)
+        changes = run_changes(args, params, duration)
+        summary = run_headless(params, duration, progress=not args.quiet, out=args.out, changes=changes)
     else:
         import datetime
         from .graph import run_graph

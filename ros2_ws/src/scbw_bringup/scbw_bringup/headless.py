@@ -17,8 +17,23 @@ import numpy as np
 
 from scbw_body.body_model import BodyModel, BodySamples
 from scbw_core.delay_line import window_steps
+from scbw_core.params import ParamError
 from scbw_spinal.spinal_cord import SpinalCord
 from scbw_supraspinal.supraspinal import Supraspinal
+
+
+# Parameter sections that Simulation.changed refuses: the body (its segments, initial state and
+# step) and the delay lines are built from them when the run starts.
+CHANGE_FROZEN_SECTIONS = ("anthropometry", "delays", "initial_state", "simulation")
+
+
+def check_changeable(keys, origin: str) -> None:
+    """A ParamError naming `origin` and the keys ("section.key...") that Simulation.changed refuses."""
+    frozen = sorted(k for k in keys if k.split(".", 1)[0] in CHANGE_FROZEN_SECTIONS)
+    if frozen:
+        raise ParamError(f"{origin}: {', '.join(frozen)}: cannot change during a run (the body, its state and the "
+                         f"delay lines are built from {', '.join(CHANGE_FROZEN_SECTIONS)}); change it in the "
+                         "scenario file instead")
 
 
 @dataclass
@@ -66,7 +81,8 @@ class Simulation:
         self.spinal = SpinalCord(params, s0.theta[0], s0.R_t[0])
         self.supra = Supraspinal(params, s0.theta[0], s0.theta_dot[0], s0.theta_tr[0], s0.theta_tr_dot[0], s0.R_t[0])
         self.window = 0
-        self.total_steps = 0          # set by run(); a window reaching it is the last
+        self.total_steps = 0          # set by run(): where this call of run() stops
+        self.final_step = None        # where the whole run ends, if it goes on past total_steps (changed())
         self.fell = False
         self.diverged = False
         self.fall_time: float | None = None
@@ -106,7 +122,7 @@ class Simulation:
             self.fell, self.diverged = True, diverged
             self.fall_time = (k0 + fall) * self.dt
         if self.window_recorder is not None:
-            last = self.fell or self.body.step >= self.total_steps
+            last = self.fell or self.body.step >= (self.total_steps if self.final_step is None else self.final_step)
             self.window_recorder.window(k0, self.dt, s, u_alpha, u_desc, self.spinal.last_u_PG, self.spinal.last_u_p,
                                         last)
         return s
@@ -136,11 +152,34 @@ class Simulation:
             raise ValueError(f"step {self.body.step} is not a whole number of steps of {r} times the step")
         params = self.params.with_values({"simulation.dt": r * self.dt}, origin="coarsened: the step times r")
         new = Simulation(params, keep_muscles=keep_muscles)
-        new.body.take_state(self.body, r)
-        new.spinal.take_state(self.spinal, r)
-        new.supra.take_state(self.supra, r)
-        new.window = new.body.step // new.N
+        new.take_state(self, r)
         return new
+
+    def changed(self, values: dict, origin: str = "a change during the run") -> "Simulation":
+        """The run going on from its present state with some parameter values changed ("section.key"
+        or "section.key[i]" -> value, e.g. a gain or a synergy weight at t = 5 s): a Simulation of
+        the changed parameters that takes over this one's state (take_state), its recording and its
+        MCAP recorder; this one is closed. Values that shape the body or the delay lines already
+        built (CHANGE_FROZEN_SECTIONS) cannot change mid-run: a ParamError says so."""
+        check_changeable(values, origin)
+        params = self.params.with_values(values, origin=origin)
+        new = Simulation(params, keep_muscles=self.rec.keep_muscles)
+        new.take_state(self, 1)
+        new.rec, new.total_steps, new.final_step = self.rec, self.total_steps, self.final_step
+        new.recorder, new.window_recorder = self.recorder, self.window_recorder
+        self.recorder = self.window_recorder = None
+        self.close()
+        return new
+
+    def take_state(self, other: "Simulation", r: int) -> None:
+        """Go on from `other`'s present state, other's step being 1/r of this run's: each object
+        takes over its counterpart's state (BodyModel, SpinalCord, Supraspinal.take_state; docs/MODEL.md,
+        "How a run is composed"), and the run's fall status."""
+        self.body.take_state(other.body, r)
+        self.spinal.take_state(other.spinal, r)
+        self.supra.take_state(other.supra, r)
+        self.window = self.body.step // self.N
+        self.fell, self.diverged, self.fall_time = other.fell, other.diverged, other.fall_time
 
     def close(self) -> None:
         self.body.close()

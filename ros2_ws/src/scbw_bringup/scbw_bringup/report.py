@@ -65,6 +65,7 @@ class Run:
     truncated: bool
     topics: dict = field(default_factory=dict)
     initial: dict | None = None      # /scbw/initial_state (messages.body_arrays), the delay lines' history
+    changes: list = field(default_factory=list)   # [(step, {"section.key": value})]: `scbw run --change`
 
     @property
     def weight(self) -> float:
@@ -114,7 +115,7 @@ def load_run(path: str | Path) -> Run:
     n = len(b["q"])
     trim = lambda a: None if a is None else a[:n]
     return Run(path, b["dt"], b["step"] * b["dt"], b["q"], b["qd"], b["grf_x"], b["grf_y"], b["R_t"], trim(act),
-               trim(u_PG), trim(u_p), params, scenario, truncated, topics, initial)
+               trim(u_PG), trim(u_p), params, scenario, truncated, topics, initial, changes_of(metadata, b["dt"]))
 
 
 def params_of(metadata: dict):
@@ -129,6 +130,15 @@ def params_of(metadata: dict):
         except (ValueError, KeyError, ParamError):
             pass
     return base, meta.get("scenario", "unknown (no metadata: project parameters assumed)")
+
+
+def changes_of(metadata: dict, dt: float) -> list:
+    """The values a run changed as it went (`scbw run --change`, run.run_headless), as [(step, values)]."""
+    try:
+        listed = json.loads(metadata.get("scbw", {}).get("changes", "[]"))
+        return [(int(round(c["t_s"] / dt)), dict(c["values"])) for c in listed]
+    except (ValueError, KeyError, TypeError):
+        return []
 
 
 # ----------------------------------------------------------------------------- normative data
@@ -387,15 +397,23 @@ def com_channel(run: Run) -> dict | None:
                         s0["R_t"][0])
     theta, theta_dot = leg_angles(run.q), leg_angles(run.qd)
     parts = []
-    for k0 in range(0, n, N):
-        k1 = min(n, k0 + N)
+    changes = dict(run.changes)
+    params = run.params
+    bounds = sorted(set(range(0, n, N)) | {k for k in changes if 0 < k < n}) + [n]
+    for k0, k1 in zip(bounds, bounds[1:]):
+        if k0 in changes:           # the run went on with changed values from here (Simulation.changed)
+            params = params.with_values(changes[k0], origin=f"{run.path}: the change at step {k0}")
+            changed = Supraspinal(params, s0["theta"][0], s0["theta_dot"][0], s0["theta_tr"][0],
+                                  s0["theta_tr_dot"][0], s0["R_t"][0])
+            changed.take_state(supra, 1)
+            supra = changed
         u_desc, part = supra.descending(k0, k1 - k0)
         part["u_desc"] = u_desc
+        part["position_term"], part["rate_term"] = supra.cb.drive_terms(part["x_com_hat"], part["x_com_hat_rate"])
         parts.append(part)
         supra.push_body(k0, theta[k0:k1], theta_dot[k0:k1], run.q[k0:k1, PITCH], run.qd[k0:k1, PITCH], run.R_t[k0:k1])
-    out = {k: np.concatenate([p[k] for p in parts]) for k in ("x_com_hat", "x_com_hat_rate", "u_cb", "u_d", "u_desc")}
-    out["position_term"], out["rate_term"] = supra.cb.drive_terms(out["x_com_hat"], out["x_com_hat_rate"])
-    return out
+    return {k: np.concatenate([p[k] for p in parts])
+            for k in ("x_com_hat", "x_com_hat_rate", "u_cb", "u_d", "u_desc", "position_term", "rate_term")}
 
 
 def com_channel_metrics(cb: dict | None, cyc) -> dict | None:

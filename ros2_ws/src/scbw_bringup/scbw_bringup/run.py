@@ -41,20 +41,38 @@ def progress_line(t: float, wall: float, sim: Simulation, out=sys.stderr) -> Non
           f"{t / wall:5.1f}x real time", file=out, flush=True)
 
 
-def run_headless(params, duration: float, progress: bool = True, out=None) -> dict:
-    """A headless run; with `out`, its MCAP recording (the graph's topics, byte for byte)."""
+def run_headless(params, duration: float, progress: bool = True, out=None, changes=()) -> dict:
+    """A headless run; with `out`, its MCAP recording (the graph's topics, byte for byte).
+    `changes`: (t, {"section.key": value, ...}) pairs, in time order: at t (s) the run goes on with
+    those values (Simulation.changed); the summary and the recording's metadata list them."""
+    changes = [(float(t), dict(values)) for t, values in changes]
+    listed = [{"t_s": t, "values": values} for t, values in changes]
     recorder = None
     if out is not None:
         from scbw_core.recording import McapRecorder
         recorder = McapRecorder(out, library="scbw headless")
         recorder.metadata("scbw", {"scenario": params.scenario_name, "description": params.description,
-                                   "source_files": list(params.source_files), "params": params.as_dict()})
+                                   "source_files": list(params.source_files), "params": params.as_dict(),
+                                   **({"changes": listed} if listed else {})})
     sim = Simulation(params, keep_muscles=False, recorder=recorder)
     try:
         if progress:
             print(f"scbw: {params.scenario_name}, {duration:g} s simulated, headless", file=sys.stderr)
-        sim.run(duration, progress=progress_line if progress else None)
+        sim.final_step = int(round(duration / sim.dt))
+        shown = progress_line if progress else None
+        for t, values in changes:
+            sim.run(t - sim.t, progress=shown)
+            if sim.fell:
+                break
+            sim = sim.changed(values, origin=f"the change at t = {t:g} s")
+            if progress:
+                print(f"scbw: t = {sim.t:.3f} s: " + ", ".join(f"{k} = {v:g}" for k, v in values.items()),
+                      file=sys.stderr)
+        if not sim.fell:
+            sim.run(duration - sim.t, progress=shown)
         s = summary_of(sim)
+        if listed:
+            s["changes"] = listed
         if progress and s["fell"]:
             print(f"scbw: the body fell at t = {s['fall_time_s']:.3f} s (trunk COM below "
                   f"{params.simulation.fall_height} m); run ended", file=sys.stderr)

@@ -41,26 +41,26 @@ SUMMARY_KEYS = ("fell", "fall_time_s", "distance_m", "mean_speed_mps", "stride_p
                 "strikes_alternate")
 
 
-def parse_spec(text: str) -> tuple[str, list[float]]:
-    """'section.key[i]=v1,v2,...' -> (path, [v1, v2, ...]); a ParamError names what is wrong."""
+def parse_spec(text: str, origin: str = "sweep") -> tuple[str, list[float]]:
+    """'section.key[i]=v1,v2,...' -> (path, [v1, v2, ...]); a ParamError names `origin` and what is wrong."""
     key, sep, values = text.partition("=")
     key = key.strip()
     if not sep or not key or not values.strip():
-        raise ParamError(f"sweep: '{text}': expected KEY=V1,V2,... (e.g. muscles.act_length[5]=0.2,0.25)")
-    parse_path(key.replace("[*]", ""), "sweep")               # an unknown section or key stops here
-    return key, parse_numbers(values, f"'{key}'")
+        raise ParamError(f"{origin}: '{text}': expected KEY=V1,V2,... (e.g. muscles.act_length[5]=0.2,0.25)")
+    parse_path(key.replace("[*]", ""), origin)                 # an unknown section or key stops here
+    return key, parse_numbers(values, f"'{key}'", origin=origin)
 
 
-def parse_numbers(text: str, what: str, positive: bool = False) -> list[float]:
-    """'0.8,0.9,1.1' -> [0.8, 0.9, 1.1]; a ParamError names `what` and the bad entry."""
+def parse_numbers(text: str, what: str, positive: bool = False, origin: str = "sweep") -> list[float]:
+    """'0.8,0.9,1.1' -> [0.8, 0.9, 1.1]; a ParamError names `origin`, `what` and the bad entry."""
     out = []
     for v in text.split(","):
         try:
             x = float(v)
         except ValueError:
-            raise ParamError(f"sweep: {what}: '{v.strip()}' is not a number") from None
+            raise ParamError(f"{origin}: {what}: '{v.strip()}' is not a number") from None
         if not math.isfinite(x) or (positive and x <= 0.0):
-            raise ParamError(f"sweep: {what}: expected finite numbers{' > 0' if positive else ''}, got '{v.strip()}'")
+            raise ParamError(f"{origin}: {what}: expected finite numbers{' > 0' if positive else ''}, got '{v.strip()}'")
         out.append(x)
     return out
 

@@ -152,7 +152,11 @@ class Simulation:
             raise ValueError(f"step {self.body.step} is not a whole number of steps of {r} times the step")
         params = self.params.with_values({"simulation.dt": r * self.dt}, origin="coarsened: the step times r")
         new = Simulation(params, keep_muscles=keep_muscles)
-        new.take_state(self, r)
+        try:
+            new.take_state(self, r)
+        except Exception:
+            new.close()
+            raise
         return new
 
     def changed(self, values: dict, origin: str = "a change during the run") -> "Simulation":
@@ -164,7 +168,11 @@ class Simulation:
         check_changeable(values, origin)
         params = self.params.with_values(values, origin=origin)
         new = Simulation(params, keep_muscles=self.rec.keep_muscles)
-        new.take_state(self, 1)
+        try:
+            new.take_state(self, 1)
+        except Exception:
+            new.close()
+            raise
         new.rec, new.total_steps, new.final_step = self.rec, self.total_steps, self.final_step
         new.recorder, new.window_recorder = self.recorder, self.window_recorder
         self.recorder = self.window_recorder = None

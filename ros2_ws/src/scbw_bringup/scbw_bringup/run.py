@@ -60,8 +60,10 @@ def run_headless(params, duration: float, progress: bool = True, out=None, chang
             print(f"scbw: {params.scenario_name}, {duration:g} s simulated, headless", file=sys.stderr)
         sim.final_step = int(round(duration / sim.dt))
         shown = progress_line if progress else None
+        wall = 0.0
         for t, values in changes:
             sim.run(t - sim.t, progress=shown)
+            wall += sim.wall_time
             if sim.fell:
                 break
             sim = sim.changed(values, origin=f"the change at t = {t:g} s")
@@ -70,6 +72,8 @@ def run_headless(params, duration: float, progress: bool = True, out=None, chang
                       file=sys.stderr)
         if not sim.fell:
             sim.run(duration - sim.t, progress=shown)
+            wall += sim.wall_time
+        sim.wall_time = wall                    # the whole run's, for the summary's real-time factor
         s = summary_of(sim)
         if listed:
             s["changes"] = listed

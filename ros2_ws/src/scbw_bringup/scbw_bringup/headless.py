@@ -145,9 +145,7 @@ class Simulation:
         It starts where this run is, with an empty recording; from the same state, the two then
         differ only by the step (scbw_bringup.convergence.local_step_error). This run's present
         step must be a multiple of r, and no voluntary pulse may be on its way (it would have
-        to be re-scheduled)."""
-        if self.spinal.voluntary_pending:
-            raise ValueError("a run with a voluntary pulse on its way cannot be coarsened")
+        to be re-scheduled; SpinalCord.take_state refuses it)."""
         if self.body.step % r:
             raise ValueError(f"step {self.body.step} is not a whole number of steps of {r} times the step")
         params = self.params.with_values({"simulation.dt": r * self.dt}, origin="coarsened: the step times r")

@@ -393,8 +393,11 @@ def com_channel(run: Run) -> dict | None:
     if run.initial is None:
         return None
     s0, N, n = run.initial, window_steps(run.params), len(run.q)
-    supra = Supraspinal(run.params, s0["theta"][0], s0["theta_dot"][0], s0["theta_tr"][0], s0["theta_tr_dot"][0],
-                        s0["R_t"][0])
+    def supraspinal(params) -> Supraspinal:
+        return Supraspinal(params, s0["theta"][0], s0["theta_dot"][0], s0["theta_tr"][0], s0["theta_tr_dot"][0],
+                           s0["R_t"][0])
+
+    supra = supraspinal(run.params)
     theta, theta_dot = leg_angles(run.q), leg_angles(run.qd)
     parts = []
     changes = dict(run.changes)
@@ -403,8 +406,7 @@ def com_channel(run: Run) -> dict | None:
     for k0, k1 in zip(bounds, bounds[1:]):
         if k0 in changes:           # the run went on with changed values from here (Simulation.changed)
             params = params.with_values(changes[k0], origin=f"{run.path}: the change at step {k0}")
-            changed = Supraspinal(params, s0["theta"][0], s0["theta_dot"][0], s0["theta_tr"][0],
-                                  s0["theta_tr_dot"][0], s0["R_t"][0])
+            changed = supraspinal(params)
             changed.take_state(supra, 1)
             supra = changed
         u_desc, part = supra.descending(k0, k1 - k0)

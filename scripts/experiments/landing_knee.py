@@ -76,7 +76,10 @@ def experiment(args) -> int:
     import numpy as np
 
     from scbw_body.kinematics import leg_angles
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics
     from scbw_bringup import gait_features as gf
+    from scbw_bringup.knee_loading import knee_loading
     from scbw_bringup.headless import Simulation, check_changeable
     from scbw_bringup.sweep import parse_spec
     from scbw_core.params import ParamError, load_scenario
@@ -128,10 +131,17 @@ def experiment(args) -> int:
     toe = s + int(np.nonzero(toe_y[s:] > 0)[0][0]) if (toe_y[s:] > 0).any() else None
     print(f"right heel strike at {s * dt:.3f} s; the lock "
           + (f"released at {released:.3f} s" if released is not None else "as in the model"))
-    print("  ms   knee(deg)  ankle(deg)  heel Fy(N)  toe Fy(N)  heel Fx(N)  (knee: + past straight; ankle: + dorsiflexed)")
+    span = (s, None, min(len(theta), s + int(round(TIMES_MS[-1] / 1000 / dt)) + 1))
+    anth = from_params(params)
+    ahead = knee_loading(PlanarKinematics(anth), a["q"], a["qd"], a["grf_x"], a["grf_y"],
+                         anth.total_mass * params.simulation.gravity, [span])["grf_ahead_of_knee_m"]
+    print("  ms   knee(deg)  ankle(deg)  heel Fy(N)  toe Fy(N)  heel Fx(N)  reaction ahead of the knee (cm)")
     for ms in TIMES_MS:
         j = s + int(round(ms / 1000 / dt))
-        print(f"{ms:5d} {knee[j]:+10.1f} {ankle[j]:+11.1f} {heel_y[j]:11.0f} {toe_y[j]:10.0f} {a['grf_x'][j, 0]:+11.0f}")
+        line = "" if np.isnan(ahead[j]) else f"{100 * ahead[j]:+.1f}"
+        print(f"{ms:5d} {knee[j]:+10.1f} {ankle[j]:+11.1f} {heel_y[j]:11.0f} {toe_y[j]:10.0f} {a['grf_x'][j, 0]:+11.0f}"
+              f"  {line:>8}")
+    print("(knee: + past straight; ankle: + dorsiflexed; reaction: + in front of the knee, which it extends)")
     w = theta[s:s + int(round(WINDOW_S / dt)), 0, 1]
     print(f"toe down {1e3 * (toe - s) * dt:.0f} ms after the heel" if toe is not None else "toe not down")
     print(f"flexion after contact in the first {1e3 * WINDOW_S:.0f} ms: {np.degrees(gf.early_knee_bending(w)):.2f} deg "

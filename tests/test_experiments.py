@@ -32,3 +32,10 @@ def test_landing_knee_refuses_a_bad_change_before_running():
                         "knee_lock.nope=1"], capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert r.returncode == 2
     assert "landing_knee: --change" in r.stderr and "nope" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_landing_knee_refuses_a_lock_time_in_stance():
+    r = subprocess.run([sys.executable, str(SCRIPT), "normal_walking", "--lock-from", "5.7"],
+                       capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert r.returncode == 2
+    assert "not more flexed than --lock-angle" in r.stderr and "Traceback" not in r.stderr

@@ -25,6 +25,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[2]
 BODY = Path("ros2_ws/src/scbw_body/scbw_body/body_model.py")
 SHARED_LOCK = "coeffs[TH_MIN], coeffs[TH_MAX])"
@@ -72,27 +74,40 @@ def main(argv=None) -> int:
     return experiment(args)
 
 
-def experiment(args) -> int:
-    import numpy as np
+def first_landing(heel_y, first: int):
+    """The first sample from `first` on at which the right heel carries load after a sample at which it did not
+    (a landing, not a heel already down), or None."""
+    down = heel_y[first:] > 0
+    k = np.flatnonzero(down[1:] & ~down[:-1])
+    return None if k.size == 0 else first + int(k[0]) + 1
 
-    from scbw_body.kinematics import leg_angles
+
+def experiment(args) -> int:
     from scbw_body.anthropometry import from_params
-    from scbw_body.kinematics import PlanarKinematics
+    from scbw_body.kinematics import PlanarKinematics, leg_angles
     from scbw_bringup import gait_features as gf
-    from scbw_bringup.knee_loading import knee_loading
     from scbw_bringup.headless import Simulation, check_changeable
+    from scbw_bringup.knee_loading import knee_loading
     from scbw_bringup.sweep import parse_spec
     from scbw_core.params import ParamError, load_scenario
 
     until = args.until if args.until is not None else args.lock_from + 0.6
     try:
         params = load_scenario(args.scenario)
+        if not 0.0 < args.lock_from < until:
+            raise ParamError(f"--lock-from: expected a time in seconds between 0 and the run's end ({until:g} s), "
+                             f"got {args.lock_from:g}")
+        if not args.lock_angle <= 0.0:
+            raise ParamError(f"--lock-angle: expected a flexed angle in rad (<= 0), got {args.lock_angle:g}")
         events = []
         for t, spec in args.change:
             try:
                 t = float(t)
             except ValueError:
                 raise ParamError(f"--change: expected a time in seconds, got '{t}'") from None
+            if not 0.0 < t < until:
+                raise ParamError(f"--change: expected a time in seconds between 0 and the run's end ({until:g} s), "
+                                 f"got {t:g}")
             key, values = parse_spec(spec, "--change")
             if len(values) != 1:
                 raise ParamError(f"--change: '{spec}': expected one value, KEY=V")
@@ -101,46 +116,59 @@ def experiment(args) -> int:
     except ParamError as e:
         print(f"landing_knee: {e}", file=sys.stderr)
         return 2
-    if args.lock_angle != 0.0:
+    moved = args.lock_angle != 0.0
+    if moved:
         events.append((args.lock_from, {"knee_lock.theta_max": args.lock_angle}))
     events.sort(key=lambda e: e[0])
     dt = params.simulation.dt
+    first = int(round(args.lock_from / dt))
     sim, now = Simulation(params), 0.0
     for t, values in events:
         sim.run(t - now)
         now = t
+        if moved and t == args.lock_from:
+            knee_now = leg_angles(sim.rec.arrays()["q"][-1:])[0, 0, 1]
+            if knee_now >= args.lock_angle:
+                sim.close()
+                print(f"landing_knee: at --lock-from {t:g} s the right knee is at {np.degrees(knee_now):+.1f} deg, "
+                      f"not more flexed than --lock-angle ({np.degrees(args.lock_angle):+.1f} deg): choose a time "
+                      "in that leg's swing", file=sys.stderr)
+                return 2
         sim = sim.changed(values, origin=f"landing_knee at {t:g} s")
-    released = None
-    first = int(round(args.lock_from / dt))
-    while now < until - 1e-9:
+    released, strike = None, None
+    end = until
+    while now < end - 1e-9:
         sim.run(sim.N * dt)
         now += sim.N * dt
-        if args.lock_angle != 0.0 and released is None and (sim.rec.arrays()["grf_y"][first:, 0] > 0).any():
-            sim = sim.changed({"knee_lock.theta_max": 0.0}, origin="landing_knee: the lock released")
-            released = now
+        if strike is None:
+            strike = first_landing(sim.rec.arrays()["grf_y"][:, 0], first)
+            if strike is not None:
+                end = max(until, strike * dt + TIMES_MS[-1] / 1000 + dt)    # the rows after the strike are run
+                if moved:
+                    sim = sim.changed({"knee_lock.theta_max": 0.0}, origin="landing_knee: the lock released")
+                    released = now
     a = sim.rec.arrays()
     sim.close()
+    if strike is None:
+        print(f"landing_knee: the right heel did not land between {args.lock_from:g} and {until:g} s", file=sys.stderr)
+        return 1
+    s = strike
     theta = leg_angles(a["q"])
     knee, ankle = np.degrees(theta[:, 0, 1]), np.degrees(theta[:, 0, 0])
     heel_y, toe_y = a["grf_y"][:, 0], a["grf_y"][:, 1]
-    loaded = np.nonzero(heel_y[first:] > 0)[0]
-    if loaded.size == 0:
-        print(f"landing_knee: the right heel did not land between {args.lock_from:g} and {until:g} s", file=sys.stderr)
-        return 1
-    s = first + int(loaded[0])
-    toe = s + int(np.nonzero(toe_y[s:] > 0)[0][0]) if (toe_y[s:] > 0).any() else None
+    toe = s + int(np.flatnonzero(toe_y[s:] > 0)[0]) if (toe_y[s:] > 0).any() else None
     print(f"right heel strike at {s * dt:.3f} s; the lock "
           + (f"released at {released:.3f} s" if released is not None else "as in the model"))
-    span = (s, None, min(len(theta), s + int(round(TIMES_MS[-1] / 1000 / dt)) + 1))
     anth = from_params(params)
     ahead = knee_loading(PlanarKinematics(anth), a["q"], a["qd"], a["grf_x"], a["grf_y"],
-                         anth.total_mass * params.simulation.gravity, [span])["grf_ahead_of_knee_m"]
+                         anth.total_mass * params.simulation.gravity, [(s, None, len(theta))])["grf_ahead_of_knee_m"]
     print("  ms   knee(deg)  ankle(deg)  heel Fy(N)  toe Fy(N)  heel Fx(N)  reaction ahead of the knee (cm)")
     for ms in TIMES_MS:
         j = s + int(round(ms / 1000 / dt))
-        line = "" if np.isnan(ahead[j]) else f"{100 * ahead[j]:+.1f}"
-        print(f"{ms:5d} {knee[j]:+10.1f} {ankle[j]:+11.1f} {heel_y[j]:11.0f} {toe_y[j]:10.0f} {a['grf_x'][j, 0]:+11.0f}"
-              f"  {line:>8}")
+        if 0 <= j < len(theta):
+            line = "" if np.isnan(ahead[j]) else f"{100 * ahead[j]:+.1f}"
+            print(f"{ms:5d} {knee[j]:+10.1f} {ankle[j]:+11.1f} {heel_y[j]:11.0f} {toe_y[j]:10.0f} "
+                  f"{a['grf_x'][j, 0]:+11.0f}  {line:>8}")
     print("(knee: + past straight; ankle: + dorsiflexed; reaction: + in front of the knee, which it extends)")
     w = theta[s:s + int(round(WINDOW_S / dt)), 0, 1]
     print(f"toe down {1e3 * (toe - s) * dt:.0f} ms after the heel" if toe is not None else "toe not down")

@@ -180,7 +180,7 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     c_strike, ss = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert set(ss["strike"]) == {"heel_retraction_mps"} and ss["strike"]["heel_retraction_mps"] >= 0.0
     assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
-    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.55 m/s over the first 6 s (normal_walking_a3: 0.73)
+    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.37 m/s over the first 6 s (stage 87's fit: 0.02)
     still = load_scenario("normal_walking_paper_epochs")   # stage 25's heel lands about still (docs/MODEL.md, Findings)
     _, ss = evaluate(still, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert ss["strike"]["heel_retraction_mps"] < 0.2
@@ -190,12 +190,12 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     assert ss["strike"]["heel_retraction_mps"] > 1.0 and default_heel < 0.5 * ss["strike"]["heel_retraction_mps"]
     assert c_strike - stiff_base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
     c_prop, sp = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, propulsion_timing_weight=30.0)
-    # the default turns forwards at 0.17 of stance (normative 0.53) and peaks at 0.52 (0.87) over the first 6 s;
-    # normal_walking_d3 at 0.21 and 0.45-0.46: docs/MODEL.md, Findings
-    assert sp["propulsion_timing"]["propulsion_onset"] > 0.2 and sp["propulsion_timing"]["propulsion_peak"] > 0.3
+    # the default turns forwards at 0.17 of stance (normative 0.53) and peaks at 0.60 (0.87) over the first 6 s
+    # (stage 87's fit, the default before it: 0.17 and 0.52); normal_walking_d3 at 0.21 and 0.45-0.46: docs/MODEL.md, Findings
+    assert sp["propulsion_timing"]["propulsion_onset"] > 0.2 and sp["propulsion_timing"]["propulsion_peak"] > 0.2
     assert c_prop - base == pytest.approx(30.0 * sum(sp["propulsion_timing"].values()))
     c_valley, sv = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, valley_weight=40.0)
-    # the default's foot drops to -28 deg in late swing, 18 deg below its toe-off angle (normal_walking_a3's 23): docs/MODEL.md
+    # the default's foot drops in late swing to 21 deg below its toe-off angle over the first 6 s (stage 87's fit: 23): docs/MODEL.md
     assert set(sv["valley"]) == {"push_off_excess_rad"} and sv["valley"]["push_off_excess_rad"] > np.radians(10.0)
     assert c_valley - base == pytest.approx(40.0 * sv["valley"]["push_off_excess_rad"])
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s

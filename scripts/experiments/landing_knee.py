@@ -86,9 +86,9 @@ def experiment(args) -> int:
     from scbw_body.anthropometry import from_params
     from scbw_body.kinematics import PlanarKinematics, leg_angles
     from scbw_bringup import gait_features as gf
-    from scbw_bringup.headless import Simulation, check_changeable
+    from scbw_bringup.cli import run_changes
+    from scbw_bringup.headless import Simulation
     from scbw_bringup.knee_loading import knee_loading
-    from scbw_bringup.sweep import parse_spec
     from scbw_core.params import ParamError, load_scenario
 
     until = args.until if args.until is not None else args.lock_from + 0.6
@@ -99,20 +99,7 @@ def experiment(args) -> int:
                              f"got {args.lock_from:g}")
         if not args.lock_angle <= 0.0:
             raise ParamError(f"--lock-angle: expected a flexed angle in rad (<= 0), got {args.lock_angle:g}")
-        events = []
-        for t, spec in args.change:
-            try:
-                t = float(t)
-            except ValueError:
-                raise ParamError(f"--change: expected a time in seconds, got '{t}'") from None
-            if not 0.0 < t < until:
-                raise ParamError(f"--change: expected a time in seconds between 0 and the run's end ({until:g} s), "
-                                 f"got {t:g}")
-            key, values = parse_spec(spec, "--change")
-            if len(values) != 1:
-                raise ParamError(f"--change: '{spec}': expected one value, KEY=V")
-            check_changeable([key], "--change")
-            events.append((t, {key: values[0]}))
+        events = run_changes(args, params, until, origin="--change")
     except ParamError as e:
         print(f"landing_knee: {e}", file=sys.stderr)
         return 2

@@ -286,9 +286,10 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def run_changes(args, params, duration: float) -> list[tuple[float, dict]]:
-    """`scbw run --change T KEY=V ...` as [(t, {key: value})] in time order; a ParamError names what
-    is wrong (a time outside the run, a KEY=V that is not one number, a key that cannot change mid-run)."""
+def run_changes(args, params, duration: float, origin: str = "run: --change") -> list[tuple[float, dict]]:
+    """`scbw run --change T KEY=V ...` (args.change) as [(t, {key: value})] in time order; a ParamError
+    names `origin` and what is wrong (a time outside the run, a KEY=V that is not one number, a key that
+    cannot change mid-run). scripts/experiments/landing_knee.py reads its --change with it too."""
     from .headless import check_changeable
     from .sweep import parse_spec
 
@@ -299,16 +300,16 @@ def run_changes(args, params, duration: float) -> list[tuple[float, dict]]:
         except ValueError:
             t = math.nan
         if not (math.isfinite(t) and 0.0 < t < duration):
-            raise ParamError(f"run: --change: expected a time in seconds between 0 and the run's {duration:g} s, "
+            raise ParamError(f"{origin}: expected a time in seconds between 0 and the run's {duration:g} s, "
                              f"got '{t_text}'")
-        key, values = parse_spec(spec, "run: --change")
+        key, values = parse_spec(spec, origin)
         if len(values) != 1:
-            raise ParamError(f"run: --change: '{spec}': expected one value, KEY=V")
-        check_changeable([key], "run: --change")
+            raise ParamError(f"{origin}: '{spec}': expected one value, KEY=V")
+        check_changeable([key], origin)
         by_time.setdefault(t, {})[key] = values[0]
     changes = sorted(by_time.items())
     for t, values in changes:          # each change applies to what the run has then: check them in turn
-        params = params.with_values(values, origin=f"run: --change at {t:g} s")
+        params = params.with_values(values, origin=f"{origin} at {t:g} s")
     return changes
 
 

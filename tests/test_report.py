@@ -226,3 +226,51 @@ def test_a_truncated_recording_still_reports_what_it_holds(tmp_path, params):
     assert out["truncated"] is True and "truncated" in p.stderr
     m = json.loads((tmp_path / "rep" / "metrics.json").read_text())
     assert 2.0 < m["duration_s"] < 8.0
+
+
+def test_the_knee_torque_budget_reads_the_muscles_spring_and_the_strut():
+    """knee_loading.knee_torque_budget against an independent reading of Eqs. 7-11 at rest (joint rates 0):
+    a muscle m stretched past its rest length pulls K_p,m (-dl_m), and past its activation threshold
+    K_A,m (dl_act,m - dl_m) more, so at the knee it adds A_km times that to the torque and A_km^2 (K_p,m +
+    K_A,m) to the stiffness. The load's stiffness is |F| times the rate at which the knee leaves the
+    hip-ankle line as it flexes, here measured on the body's geometry."""
+    from scbw_body.kinematics import PlanarKinematics, q_from_leg_angles
+    from scbw_body.muscles import MuscleModel
+    from scbw_bringup import knee_loading as kl
+
+    params = load_scenario("normal_walking")
+    mm, anth = MuscleModel(params), from_params(params)
+    act = np.full(9, 0.05)
+    act[3], act[6], act[7] = 0.8, 0.6, 0.1                        # VA, RF, BFL
+    K_A, _, dl_act = mm.activation_terms(act[None])
+    n, stride = 100, (0, 60, 100)
+    delta = kl.KNEE_DELTA_RAD
+    for knee in (-0.05, -0.2, -0.35):
+        theta = np.array([[0.1, knee, 0.2], [0.0, 0.0, 0.0]])      # [ankle, knee, hip] right, left
+        q = np.tile(q_from_leg_angles(0.0, 0.9, 0.05, theta), (n, 1))
+        acts = np.tile(np.stack([act, np.zeros(9)]), (n, 1, 1))
+        grf_x, grf_y = np.zeros((n, 4)), np.zeros((n, 4))
+        grf_x[:, 0], grf_y[:, 0], grf_y[:, 1] = -100.0, 600.0, 200.0
+        b = kl.knee_torque_budget(mm, anth, q, acts, grf_x, grf_y, [stride])
+        dl = mm.A_T.T @ (theta[0] - mm.Theta_eq)                    # Eq. 11: l - l_eq of each muscle
+        stretch = dl_act[0] - dl
+        A_k = mm.A_T[1]
+        assert np.all(np.abs(dl) > np.abs(A_k) * delta) and np.all(np.abs(stretch) > np.abs(A_k) * delta)  # no kink
+        F = mm.K_p * np.maximum(-dl, 0.0) + K_A[0] * np.maximum(stretch, 0.0)
+        K = A_k ** 2 * (mm.K_p * (dl < 0) + K_A[0] * (stretch > 0))
+        loading = slice(0, int(kl.LOADING_FRACTION * 100))
+        assert np.allclose(b["muscle_torque_Nm"][loading], A_k @ F, rtol=1e-9)
+        assert np.allclose(b["muscle_stiffness_Nm_per_rad"][loading], K.sum(), rtol=1e-6)
+        assert np.all(np.isnan(b["muscle_torque_Nm"][loading.stop:]))          # outside loading response
+        assert b["muscle_torque_Nm"][0] > 0.0                        # VA and RF driven: the knee is extended
+    kin, eps = PlanarKinematics(anth), 1e-4
+
+    def off_line(flexion):      # the right knee's distance from the line from its ankle to the hip
+        pts = kin.joint_positions(q_from_leg_angles(0.0, 0.9, 0.0, [[0.0, -flexion, 0.1], [0.0, 0.0, 0.0]]))
+        hip, knee_p, ankle = (np.array(pts[i]) for i in (1, 2, 3))
+        u, v = (hip - ankle) / np.linalg.norm(hip - ankle), knee_p - ankle
+        return abs(u[0] * v[1] - u[1] * v[0])
+
+    assert off_line(0.0) < 1e-12                                     # straight: the knee is on the line
+    lever = off_line(eps) / eps                                      # m per rad of flexion, near straight
+    assert b["load_stiffness_Nm_per_rad"][0] == pytest.approx(np.hypot(100.0, 800.0) * lever, rel=1e-4)

@@ -436,12 +436,17 @@ def com_channel_metrics(cb: dict | None, cyc) -> dict | None:
 
 
 def knee_loading(run: Run, cyc) -> dict:
-    """knee_loading.knee_loading of the recording's right strides cyc."""
+    """knee_loading.knee_loading of the recording's right strides cyc and, when the recording has the
+    muscles' activations, knee_loading.knee_torque_budget over them."""
     from scbw_body.anthropometry import from_params
     from scbw_body.kinematics import PlanarKinematics
+    from scbw_body.muscles import MuscleModel
 
-    return kl.knee_loading(PlanarKinematics(from_params(run.params)), run.q, run.qd, run.grf_x, run.grf_y,
-                           run.weight, cyc)
+    anth = from_params(run.params)
+    out = kl.knee_loading(PlanarKinematics(anth), run.q, run.qd, run.grf_x, run.grf_y, run.weight, cyc)
+    if run.act is not None:
+        out.update(kl.knee_torque_budget(MuscleModel(run.params), anth, run.q, run.act, run.grf_x, run.grf_y, cyc))
+    return out
 
 
 def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
@@ -452,13 +457,15 @@ def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
     it). A human heel lands first, the knee 5-11 deg flexed, and the reaction passes behind the knee in
     loading response, which flexes it. heel_rocker_miss is the tuner's landing measure
     (knee_loading.heel_rocker_miss: 0 when the heel alone carries the load over the first
-    HEEL_ROCKER_FRACTION of the stride, 1 on the toe or off the ground). None without a complete stride."""
+    HEEL_ROCKER_FRACTION of the stride, 1 on the toe or off the ground). With the activations recorded,
+    also knee_loading.knee_torque_budget's means over loading response: the muscles' torque at the knee
+    (Nm, + extends), their stiffness there and the load's (Nm/rad). None without a complete stride."""
     if not cyc:
         return None
     at_strike = clinical_angles(run.q[[a for a, _, _ in cyc]])         # (strides, 2, 3), the strike samples only
     first = max(1, int(round(kl.FIRST_CONTACT_S / run.dt)))
     mean = lambda x: float(np.nanmean(x)) if np.any(np.isfinite(x)) else None
-    return {
+    out = {
         "knee_flexion_at_strike_deg": float(np.mean(at_strike[:, 0, 1])),
         "ankle_dorsiflexion_at_strike_deg": float(np.mean(at_strike[:, 0, 2])),
         "heel_share_of_first_load": mean(np.concatenate([loading["heel_share"][a:a + first] for a, _, _ in cyc])),
@@ -466,6 +473,13 @@ def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
                                                                for st in cyc])),
         "heel_rocker_miss": float(np.mean([kl.heel_rocker_miss(loading["heel_share"], st) for st in cyc])),
     }
+    budget = {"knee_muscle_torque_in_loading_Nm": "muscle_torque_Nm",
+              "knee_muscle_stiffness_in_loading_Nm_per_rad": "muscle_stiffness_Nm_per_rad",
+              "load_knee_stiffness_in_loading_Nm_per_rad": "load_stiffness_Nm_per_rad"}
+    for name, key in budget.items():
+        if key in loading:      # the recording has the activations (knee_loading.knee_torque_budget)
+            out[name] = mean(np.concatenate([kl.in_loading(loading[key], st) for st in cyc]))
+    return out
 
 
 def compare_metrics(a: Run, b: Run) -> dict:

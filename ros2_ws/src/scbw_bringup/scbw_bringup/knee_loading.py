@@ -67,9 +67,7 @@ def knee_torque_budget(muscles, anth, q: np.ndarray, act: np.ndarray, grf_x: np.
 
     n = len(q)
     torque, stiffness, load = (np.full(n, np.nan) for _ in range(3))
-    idx = np.concatenate([np.arange(a, a + max(1, int(LOADING_FRACTION * (c - a)))) for a, _, c in strides]
-                         ) if len(strides) else np.zeros(0, int)
-    idx = idx[idx < n]
+    idx = np.concatenate([in_loading(np.arange(n), st) for st in strides]) if len(strides) else np.zeros(0, int)
     if idx.size:
         theta = leg_angles(q[idx])[:, 0, :].copy()              # the right leg's [ankle, knee, hip]
         a_right = act[idx, 0, :]

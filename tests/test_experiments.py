@@ -4,9 +4,8 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
-from pathlib import Path
+from conftest import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "experiments" / "landing_knee.py"
 
 

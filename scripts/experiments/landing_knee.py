@@ -128,13 +128,13 @@ def experiment(args) -> int:
         sim.run(sim.N * dt)
         now += sim.N * dt
         if strike is None:
-            strike = first_landing(sim.rec.arrays()["grf_y"][:, 0], first)
+            strike = first_landing(np.concatenate(sim.rec.grf_y)[:, 0], first)   # the heel's load so far
             if strike is not None:
                 end = max(until, strike * dt + TIMES_MS[-1] / 1000 + dt)    # the rows after the strike are run
                 if moved:
                     sim = sim.changed({"knee_lock.theta_max": 0.0}, origin="landing_knee: the lock released")
                     released = now
-    a = sim.rec.arrays()
+    a, weight = sim.rec.arrays(), sim.weight
     sim.close()
     if strike is None:
         print(f"landing_knee: the right heel did not land between {args.lock_from:g} and {until:g} s", file=sys.stderr)
@@ -148,7 +148,7 @@ def experiment(args) -> int:
           + (f"released at {released:.3f} s" if released is not None else "as in the model"))
     anth = from_params(params)
     ahead = knee_loading(PlanarKinematics(anth), a["q"], a["qd"], a["grf_x"], a["grf_y"],
-                         anth.total_mass * params.simulation.gravity, [(s, None, len(theta))])["grf_ahead_of_knee_m"]
+                         weight, [(s, None, len(theta))])["grf_ahead_of_knee_m"]
     print("  ms   knee(deg)  ankle(deg)  heel Fy(N)  toe Fy(N)  heel Fx(N)  reaction ahead of the knee (cm)")
     for ms in TIMES_MS:
         j = s + int(round(ms / 1000 / dt))

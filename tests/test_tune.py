@@ -516,6 +516,44 @@ def test_the_whip_term_prices_a_swing_knee_faster_than_a_human_s(normal_walking)
     assert cost - base == pytest.approx(100.0 * s["whip"]["swing_knee_whip"])
 
 
+def test_the_loading_response_term_prices_the_knee_from_heel_strike_to_its_flexion_peak():
+    """loading_response_terms: how far the right knee's flexion lies outside the normative band over the normative
+    samples from heel strike to the end of loading response (the mean knee's first flexion peak, 12 % of the cycle
+    at free speed), mean over the strides given. A knee on the band's mean misses nothing, a straight one misses
+    the band's lower edge on the mean, one 2 deg above the band misses 2 deg. No stride or a fall misses it by
+    NO_STRIDE_MISS; evaluate prices it by loading_response_weight, and the default's knee, in its lock through
+    loading, misses it by 10-25 deg."""
+    from scbw_body.kinematics import q_from_leg_angles
+    from scbw_bringup.report import normative_joint
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, loading_response_terms, loading_response_window
+
+    p = load_scenario("normal_walking")
+    assert loading_response_window("Free") == pytest.approx(0.12)
+    pct, lo, hi, mean = normative_joint("knee", "Free")
+    window = pct <= 12.0
+    assert window.sum() == 7 and lo[0] < lo[6] - 10.0                        # the band flexes by > 10 deg over it
+    percent = np.arange(101.0)                                              # one sample per % of a 100-sample stride
+
+    def stride_with(flexion_deg):
+        q = np.array([q_from_leg_angles(0.0, 0.9, 0.0, [[0.0, -np.radians(k), 0.2], [0.0, -0.3, -0.2]])
+                      for k in flexion_deg])
+        return q, [(0, 60, 100)]
+
+    on_mean = stride_with(np.interp(percent, pct, mean))
+    straight = stride_with(np.zeros(101))
+    above = stride_with(np.interp(percent, pct, hi) + 2.0)
+    key = "knee_outside_loading_band_rad"
+    assert loading_response_terms(p, *on_mean, 1.2)[key] == pytest.approx(0.0, abs=1e-9)
+    assert loading_response_terms(p, *straight, 1.2)[key] == pytest.approx(np.radians(lo[window].mean()))
+    assert loading_response_terms(p, *above, 1.2)[key] == pytest.approx(np.radians(2.0))
+    assert loading_response_terms(p, straight[0], [], 1.2) == loading_response_terms(p, *straight, 1.2, fell=True) \
+        == {key: NO_STRIDE_MISS}
+    base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, loading_response_weight=100.0)
+    assert np.radians(10.0) < s["loading_response"][key] < np.radians(25.0)
+    assert cost - base == pytest.approx(100.0 * s["loading_response"][key])
+
+
 def test_the_strike_knee_term_prices_a_knee_that_lands_straight():
     """strike_knee_terms: how far the right knee's flexion at heel strike lies outside the normative band at 0 %
     of the cycle (5.6 to 11.2 deg at free speed), mean of the strides given. normal_walking_d3's knee reaches its

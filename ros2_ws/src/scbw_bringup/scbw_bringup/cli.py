@@ -91,6 +91,10 @@ TUNE_TERM_WEIGHTS = (
      "weight of the support term (BW by which both feet's vertical reaction drops, between the right heel "
      "strike and the middle of the stride, below the least a human's stance leg carries, 0.70 BW at free "
      "speed; mean of the last three strides; a fall misses it by 1); 0 = off"),
+    ("--loading-response-weight", 0.0,
+     "weight of the loading-response term (rad by which the right knee's flexion lies outside the normative "
+     "band from heel strike to the end of loading response, 12 %% of the cycle at free speed, mean of the "
+     "last three strides; a fall misses it by 1); 0 = off"),
     ("--flight-weight", 100.0,
      "cost of the fraction of the run's time with both feet off the ground (a flight phase: running or "
      "bouncing, not walking); default 100, as tuning stages 1-79 ran, so 0.5 %% of the time in flight costs 0.5"),

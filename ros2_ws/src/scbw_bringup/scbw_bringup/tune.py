@@ -235,6 +235,49 @@ def strike_knee_terms(params: Params, q: np.ndarray, strides: list, target_speed
     return {"knee_at_strike_rad": outside_normative_at_strike(params, "knee", q, strides, target_speed)}
 
 
+LOADING_RESPONSE_SEARCH = 30.0   # % of the cycle: where the normative knee's loading-response flexion peak is looked for
+
+
+def loading_response_window(speed: str) -> float:
+    """The loading response as a fraction of the gait cycle: from heel strike to the normative mean knee's
+    first flexion peak (data/normative's joint_rotations_deg.csv, the speed class speed; the largest mean
+    knee flexion within the first LOADING_RESPONSE_SEARCH % of the cycle: 0.12 at free speed). Over it a
+    human's knee flexes from 5-11 deg to 19-26 deg under the load."""
+    from .report import normative_joint
+
+    pct, _, _, mean = normative_joint("knee", speed)
+    early = pct <= LOADING_RESPONSE_SEARCH
+    return float(pct[early][int(np.argmax(mean[early]))] / 100.0)
+
+
+def loading_response_terms(params: Params, q: np.ndarray, strides: list, target_speed: float,
+                           fell: bool = False) -> dict:
+    """How far the right knee's trajectory through loading response lies from a human's (docs/MODEL.md,
+    Findings: "A knee landed flexed and at rest is extended by the load", "The knee's torque budget at
+    loading"): knee_outside_loading_band_rad, the mean over the last three right strides of the mean, over
+    the normative band's samples from heel strike to the end of loading response (loading_response_window;
+    every 2 % of the cycle), of how far the knee's clinical flexion lies outside the normative band there
+    (rad; data/normative, the speed class of target_speed). Where the strike-knee term prices one instant and
+    the knee term the flexion after the knee's most extended angle, this prices the whole flexing curve:
+    0 for a knee that lands flexed and flexes further under the load as a human's does; 0.29 rad (16.5 deg) for
+    the default (10 s), whose knee rests in its lock through loading; a knee that lands flexed but snaps into its lock within
+    40 ms earns the first samples only. A run that falls, or has no complete stride, misses it by
+    NO_STRIDE_MISS. q: the run's (n, 9) coordinates; strides: gait_features.right_strides of the run."""
+    from .report import clinical_angles, leg_length, normative_joint, speed_class
+
+    if fell or not strides:
+        return {"knee_outside_loading_band_rad": NO_STRIDE_MISS}
+    speed = speed_class(target_speed, leg_length(params))
+    pct, lo, hi, _ = normative_joint("knee", speed)
+    inside = pct <= 100.0 * loading_response_window(speed)
+    misses = []
+    for a0, _, a1 in strides:
+        rows = [a0 + int(round(x / 100.0 * (a1 - a0))) for x in pct[inside]]
+        knee = clinical_angles(q[rows])[:, 0, 1]                       # deg of flexion, right leg
+        misses.append(np.mean(np.maximum(lo[inside] - knee, 0.0) + np.maximum(knee - hi[inside], 0.0)))
+    return {"knee_outside_loading_band_rad": float(np.radians(np.mean(misses)))}
+
+
 def normative_single_support(params: Params, target_speed: float) -> tuple[float, float]:
     """(floor, contact): the least vertical reaction a human's leg carries in single support (BW),
     the lower edge of the normative band of one foot's vertical ground reaction at its lowest between the
@@ -391,6 +434,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
              loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
              strike_knee_weight: float = 0.0, support_weight: float = 0.0, flight_weight: float = 100.0,
+             loading_response_weight: float = 0.0,
              falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
@@ -426,6 +470,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + strike_knee_weight x strike_knee_terms (rad of the knee at heel strike outside the normative band)
          + support_weight x support_terms (BW by which both feet's vertical reaction drops, in the first half
            of the right stride, below the least a human's stance leg carries)
+         + loading_response_weight x loading_response_terms (rad by which the right knee lies outside the
+           normative band from heel strike to the end of loading response)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -472,7 +518,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["lock"] = lock_terms(params, a["q"], a["qd"], a["grf_y"], sim.weight, sim.body.anth.leg_length, s["fell"])
         if whip_weight:
             s["whip"] = whip_terms(params, strides, target_speed, s["fell"])
-        if loading_weight or landing_weight or strike_knee_weight or support_weight:   # the last three right strides, found once
+        if loading_weight or landing_weight or strike_knee_weight or support_weight or loading_response_weight:
+            # the last three right strides, found once
             right = gf.right_strides(a["grf_y"], sim.dt, 3)
         if loading_weight or landing_weight:   # how the stance knee is loaded, measured once for both terms
             loading = kl.knee_loading(sim.body.kin, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight,
@@ -485,6 +532,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["strike_knee"] = strike_knee_terms(params, a["q"], right, target_speed, s["fell"])
         if support_weight:
             s["support"] = support_terms(params, a["grf_y"], sim.weight, right, target_speed, s["fell"])
+        if loading_response_weight:
+            s["loading_response"] = loading_response_terms(params, a["q"], right, target_speed, s["fell"])
     finally:
         sim.close()
     t_end = s["fall_time_s"] if s["fell"] else duration
@@ -498,7 +547,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
               ("normative", normative_weight), ("strike", strike_weight), ("propulsion_timing", propulsion_timing_weight),
               ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight),
               ("lock", lock_weight), ("loading", loading_weight), ("landing", landing_weight),
-              ("whip", whip_weight), ("strike_knee", strike_knee_weight), ("support", support_weight))
+              ("whip", whip_weight), ("strike_knee", strike_knee_weight), ("support", support_weight),
+              ("loading_response", loading_response_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

@@ -259,10 +259,10 @@ def loading_response_terms(params: Params, q: np.ndarray, strides: list, target_
     every 2 % of the cycle), of how far the knee's clinical flexion lies outside the normative band there
     (rad; data/normative, the speed class of target_speed). Where the strike-knee term prices one instant and
     the knee term the flexion after the knee's most extended angle, this prices the whole flexing curve:
-    0 for a knee that lands flexed and flexes further under the load as a human's does; 0.29 rad (16.5 deg) for
-    the default (10 s), whose knee rests in its lock through loading; a knee that lands flexed but snaps into its lock within
-    40 ms earns the first samples only. A run that falls, or has no complete stride, misses it by
-    NO_STRIDE_MISS. q: the run's (n, 9) coordinates; strides: gait_features.right_strides of the run."""
+    0 for a knee that lands flexed and flexes further under the load as a human's does; 0.29 rad (16.5 deg)
+    for the default (10 s), whose knee rests in its lock through loading; a knee that lands flexed but snaps
+    into its lock within 40 ms earns the first samples only. A run that falls, or has no complete stride,
+    misses it by NO_STRIDE_MISS. q: the run's (n, 9) coordinates; strides: gait_features.right_strides of the run."""
     from .report import clinical_angles, leg_length, normative_joint, speed_class
 
     if fell or not strides:

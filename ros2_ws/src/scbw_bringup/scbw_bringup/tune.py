@@ -208,17 +208,23 @@ def landing_terms(params: Params, q: np.ndarray, strides: list, loading: dict | 
             "ankle_at_strike_rad": outside_normative_at_strike(params, "ankle", q, strides, target_speed)}
 
 
-def outside_normative_at_strike(params: Params, joint: str, q: np.ndarray, strides: list, target_speed: float) -> float:
+def outside_normative_at_strike(params: Params, joint: str, q: np.ndarray, strides: list, target_speed: float,
+                                until: float = 0.0) -> float:
     """Mean over strides (gait_features.right_strides: (strike, toe-off, next strike) sample indices) of how
     far the right leg's clinical angle of joint ("ankle" or "knee", report.clinical_angles) at heel strike lies
     outside the normative band at 0 % of the cycle (data/normative's joint_rotations_deg.csv, the speed class of
-    target_speed), rad."""
+    target_speed), rad. With until > 0 (a fraction of the cycle), each stride's is the mean over the band's samples
+    (every 2 % of the cycle) from the strike to until, each read at that fraction of the stride."""
     from .report import JOINTS, clinical_angles, leg_length, normative_joint, speed_class
 
-    _, lo, hi, _ = normative_joint(joint, speed_class(target_speed, leg_length(params)))
-    angle = clinical_angles(q[[a for a, _, _ in strides]])[:, 0, JOINTS.index(joint)]   # deg, at each strike
-    outside = np.maximum(lo[0] - angle, 0.0) + np.maximum(angle - hi[0], 0.0)
-    return float(np.radians(np.mean(outside)))
+    pct, lo, hi, _ = normative_joint(joint, speed_class(target_speed, leg_length(params)))
+    inside = pct <= 100.0 * until                                   # at 0: the strike's sample alone
+    per_stride = []
+    for a0, _, a1 in strides:
+        rows = [a0 + int(round(x / 100.0 * (a1 - a0))) for x in pct[inside]]
+        angle = clinical_angles(q[rows])[:, 0, JOINTS.index(joint)]    # deg
+        per_stride.append(np.mean(np.maximum(lo[inside] - angle, 0.0) + np.maximum(angle - hi[inside], 0.0)))
+    return float(np.radians(np.mean(per_stride)))
 
 
 def strike_knee_terms(params: Params, q: np.ndarray, strides: list, target_speed: float, fell: bool = False) -> dict:
@@ -257,25 +263,19 @@ def loading_response_terms(params: Params, q: np.ndarray, strides: list, target_
     loading"): knee_outside_loading_band_rad, the mean over the last three right strides of the mean, over
     the normative band's samples from heel strike to the end of loading response (loading_response_window;
     every 2 % of the cycle), of how far the knee's clinical flexion lies outside the normative band there
-    (rad; data/normative, the speed class of target_speed). Where the strike-knee term prices one instant and
-    the knee term the flexion after the knee's most extended angle, this prices the whole flexing curve:
+    (rad; outside_normative_at_strike up to that window, the speed class of target_speed). Where the
+    strike-knee term prices one instant and the knee term the flexion after the knee's most extended angle,
+    this prices the whole flexing curve:
     0 for a knee that lands flexed and flexes further under the load as a human's does; 0.29 rad (16.5 deg)
     for the default (10 s), whose knee rests in its lock through loading; a knee that lands flexed but snaps
     into its lock within 40 ms earns the first samples only. A run that falls, or has no complete stride,
     misses it by NO_STRIDE_MISS. q: the run's (n, 9) coordinates; strides: gait_features.right_strides of the run."""
-    from .report import clinical_angles, leg_length, normative_joint, speed_class
+    from .report import leg_length, speed_class
 
     if fell or not strides:
         return {"knee_outside_loading_band_rad": NO_STRIDE_MISS}
-    speed = speed_class(target_speed, leg_length(params))
-    pct, lo, hi, _ = normative_joint("knee", speed)
-    inside = pct <= 100.0 * loading_response_window(speed)
-    misses = []
-    for a0, _, a1 in strides:
-        rows = [a0 + int(round(x / 100.0 * (a1 - a0))) for x in pct[inside]]
-        knee = clinical_angles(q[rows])[:, 0, 1]                       # deg of flexion, right leg
-        misses.append(np.mean(np.maximum(lo[inside] - knee, 0.0) + np.maximum(knee - hi[inside], 0.0)))
-    return {"knee_outside_loading_band_rad": float(np.radians(np.mean(misses)))}
+    until = loading_response_window(speed_class(target_speed, leg_length(params)))
+    return {"knee_outside_loading_band_rad": outside_normative_at_strike(params, "knee", q, strides, target_speed, until)}
 
 
 def normative_single_support(params: Params, target_speed: float) -> tuple[float, float]:

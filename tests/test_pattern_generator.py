@@ -80,3 +80,37 @@ def test_forward_end_phase_is_where_the_sampled_FOW_pulse_ends(params):
     assert max(runs)[1] == pytest.approx(pg.forward_end_phase(), abs=2e-5)
     moved = params.with_values({"pattern_generator.phi[1]": 1.25}, origin="test")   # u2 later by 0.05
     assert PatternGenerator(moved).forward_end_phase() == pytest.approx(0.15, abs=1e-12)
+
+
+@pytest.mark.parametrize("scenario", [None, "normal_walking"])
+def test_onset_phase_is_where_each_sampled_pulse_switches_on(params, scenario):
+    """Table 2's (the paper's parameters) and the default's fitted epochs (D4)."""
+    from scbw_core.params import load_scenario
+    p = params if scenario is None else load_scenario(scenario)
+    pg = PatternGenerator(p)
+    t = np.arange(0, 2.0 / pg.f_PG, 1e-5)
+    u, phase_right = pg.pulses(t), pg.phase(t)[:, 0]
+    for i in range(4):
+        on, _ = edges(u[:, 0, i] > 0, phase_right)
+        assert len(on) >= 1 and np.all(np.abs(on - pg.onset_phase(i)) < 2e-5), (i, on, pg.onset_phase(i))
+    if scenario is None:
+        assert pg.onset_phase(2) == pytest.approx(0.59)
+    else:
+        assert abs(pg.onset_phase(2) - 0.59) > 0.01          # the default moved u_PG,3 (D4)
+
+
+def test_pulse_presets_start_where_the_scenarios_u_PG3_switches_on():
+    """`scbw pulse --preset` without --at (C23): the right leg's next swing onset in the running
+    scenario's pattern generator, at least PRESET_LEAD_S ahead of the graph's clock."""
+    from scbw_bringup.pulse import PRESET_LEAD_S, PulseArgumentError, next_swing_onset
+    from scbw_core.params import load_scenario
+    p = load_scenario("normal_walking")
+    pg = PatternGenerator(p)
+    for t_now in (0.0, 3.217, 10.5):
+        onset = next_swing_onset(p, t_now)
+        assert t_now + PRESET_LEAD_S <= onset < t_now + PRESET_LEAD_S + 1.0 / pg.f_PG
+        u3 = pg.pulses([onset - 1e-4, onset + 1e-4])[:, 0, 2]
+        assert u3[0] == 0 and u3[1] > 0, (t_now, onset, u3)
+    a2 = p.with_values({"pattern_generator.reset_on_contact": True})   # A2: the clock does not give the phase
+    with pytest.raises(PulseArgumentError, match="--at"):
+        next_swing_onset(a2, 1.0)

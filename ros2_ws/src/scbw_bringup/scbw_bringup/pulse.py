@@ -6,9 +6,10 @@
 
 The presets are the paper's distributions W_V of Sections 3.2.1 (kicking) and 3.2.2
 (stepping over, with its reflex thresholds while the pulse is on), on both legs; their
-amplitude is m_PG and their duration a choice (docs/MODEL.md). Without --at, a preset starts
-at the right leg's next swing onset (its pattern-generator phase reaching 0.59, where u_PG,3
-begins), a custom pulse at the spinal node's next window. The spinal node answers on
+amplitude is m_PG and their duration a choice (docs/MODEL.md, C23). Without --at, a preset starts
+at the right leg's next swing onset, where u_PG,3 switches on in the scenario's pattern generator
+(phase 0.562 in the default, whose epochs are fitted; 0.59 with Table 2's), a custom pulse at the
+spinal node's next window. A scenario whose phase restarts at touch-down (addition A2) needs --at. The spinal node answers on
 /scbw/status whether it accepted the pulse; this command prints that answer and exits
 non-zero on a rejection or when no graph answers.
 """
@@ -27,7 +28,10 @@ PRESETS = {
     "step_over": {"W_V": {"right": [0.7, 0, 0.55, 0, 0.3, 0, 0, 0, 0], "left": [0.2, 0, 0, 0, 0.3, 0, 0, 0, 0]},
                   "duration": 0.25, "theta_th": {"right": [0.35, -0.65, 0.55]}},
 }
-SWING_ONSET_PHASE = 0.59     # u_PG,3 (retraction) switches on: the swing begins
+SWING_PULSE = 2              # u_PG,3 (IP, BFS, TA, RF: swing flexion): its onset begins the swing
+# simulated time a preset's onset lies ahead of the graph's clock, for the message to reach the spinal
+# node before its onset: at the graph's 3-5 x real time, 10-17 ms of wall time
+PRESET_LEAD_S = 0.05
 WAIT_FOR_GRAPH_S = 20.0
 
 
@@ -47,12 +51,19 @@ def numbers(text: str, n: int, what: str) -> list[float]:
 
 
 def next_swing_onset(params, t_now: float, leg: int = 0) -> float:
-    """The next time after t_now + one window when a leg's pattern-generator phase is SWING_ONSET_PHASE."""
+    """The first time (s) after t_now + PRESET_LEAD_S at which u_PG,3 switches on in a leg
+    (0 right, 1 left) of the scenario's pattern generator (Eq. 13). Raises PulseArgumentError when
+    the phase restarts at touch-down (addition A2): the running graph's phase is then not the clock's."""
     from scbw_spinal.pattern_generator import PatternGenerator
+    if params.pattern_generator.reset_on_contact:
+        raise PulseArgumentError("the scenario's pattern generator restarts its phase at touch-down "
+                                 "(pattern_generator.reset_on_contact, addition A2), so the swing onset cannot be "
+                                 "read from the clock: give --at SIM_TIME")
     pg = PatternGenerator(params)
-    s_now = float(pg.phase([t_now + 0.05])[0, leg])
-    dphase = (SWING_ONSET_PHASE - s_now) % 1.0
-    return t_now + 0.05 + dphase / pg.f_PG
+    t0 = t_now + PRESET_LEAD_S
+    s_now = float(pg.phase([t0])[0, leg])
+    dphase = (pg.onset_phase(SWING_PULSE) - s_now) % 1.0
+    return t0 + dphase / pg.f_PG
 
 
 def build(args, params, t_now: float):

@@ -128,6 +128,15 @@ class PatternGenerator:
         spinal_activation(u_PG, self.W_PG, u_SP)
         return u_SP
 
+    def onset_phase(self, i: int) -> float:
+        """The phase (cycles, in [0, 1)) at which pulse u_PG,i+1 (i = 0..3) switches on: where
+        Eq. 13's cosine rises through h_i, phi_i - arccos(h_i) / (2 pi). Raises ValueError for a
+        pulse that never switches on (h_i = 1)."""
+        half = np.arccos(self.h[i]) / (2.0 * np.pi)
+        if half <= 0.0:
+            raise ValueError(f"u_PG,{i + 1} never switches on (h = 1)")
+        return float((self.phi[i] - half) % 1.0)
+
     def on_intervals(self) -> list[list[tuple[float, float]]]:
         """Analytic on-intervals of pulses 1-4 in cycles, within [0, 1) (for tests and figures)."""
         out = []

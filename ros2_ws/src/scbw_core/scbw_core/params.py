@@ -209,6 +209,10 @@ def check_consistency(values: Mapping[str, Mapping[str, Any]], origin: str) -> N
         if min(d[key]) < dt:
             raise ParamError(f"{origin}: key 'delays.{key}': expected every entry >= simulation.dt = {dt:g} s "
                              f"(a feedback path needs a delay), got {d[key]!r}")
+    rho, m_PG = values["reflex"]["W_reflex_rho"], values["pattern_generator"]["m_PG"]
+    if not rho > m_PG:
+        raise ParamError(f"{origin}: key 'reflex.W_reflex_rho': expected a number > pattern_generator.m_PG "
+                         f"({m_PG:g}; Eq. 15: 'a sufficiently large number (> m_PG)'), got {rho:g}")
     fr = values["anthropometry"]
     if fr["ankle_from_heel_fraction"] > fr["foot_length_fraction"]:
         raise ParamError(f"{origin}: key 'anthropometry.ankle_from_heel_fraction': expected a number <= "

@@ -13,7 +13,8 @@ from scbw_core.jit import njit
 
 
 def ec_transition(rho: float, dt: float):
-    """(Phi, Gamma) of the exact one-step update x_{k+1} = Phi x_k + Gamma u_k."""
+    """(Phi, Gamma) of the exact one-step update x_{k+1} = Phi x_k + Gamma u_k of EC(s) =
+    rho^2 / (s + rho)^2 (Eqs. 2-3) over a step dt (s) held constant (rho in rad/s)."""
     e = math.exp(-rho * dt)
     return np.array([[e, 0.0], [rho * dt * e, e]]), np.array([1.0 - e, 1.0 - e * (1.0 + rho * dt)])
 

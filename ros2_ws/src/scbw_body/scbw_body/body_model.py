@@ -116,7 +116,8 @@ K_K, B_K, TH_MIN, TH_MAX, K_GY, B_GY, K_GX, B_GX, MU_K, MU_S, ANK_ON, ANK_MIN, A
 @njit
 def body_step(i, y, u_alpha, ec_x, ec_mat, geom, mus, coeffs, boxes, gstate, ext_f, Q, rec_act, rec_f, rec_F,
               rec_theta, rec_theta_dot, rec_R):
-    """Generalised forces Q (9,) of step i of a window from the state y = [q, qdot] (18,).
+    """Generalised forces Q (9,) of step i of a window from the state y = [q, qdot] (18,): the
+    right-hand side of Eq. 4 but for H, C and G, which PyBullet applies.
 
     EC(s) of u_alpha[i] (Eqs. 2-3, state ec_x), activation terms (Eqs. 8-9), ground (Eqs.
     29-31) at heel and toe, muscles (Eqs. 5-11), knee lock (Eq. 1) and external point forces

@@ -37,7 +37,9 @@ def activation_terms(act, K_ACT, B_ACT, alpha, beta, gamma, act_length, K_A, B_A
 
 @njit
 def muscle_step(theta, theta_dot, Theta_eq, A_T, K_p, B_p, K_A, B_A, dl_act, slack_viscosity, F, tau):
-    """Forces F (legs, 9) in N and joint torques tau (legs, 3) in Nm of each leg's muscles.
+    """Forces F (legs, 9) in N and joint torques tau (legs, 3) in Nm of each leg's muscles:
+    Eq. 11 (lengths, l - l_eq = A (Theta - Theta_eq)), Eq. 7 (passive force), Eq. 8 (active
+    force, with Eq. 9's terms given), Eq. 10 (their sum, non-negative) and Eq. 5 (tau = A^T F).
 
     theta, theta_dot (legs, 3): joint angles [ankle, knee, hip] and rates; K_A, B_A, dl_act
     (legs, 9): Eq. 9 and l(act) - l_eq of the current activations (MuscleModel.activation_terms).
@@ -72,6 +74,10 @@ def muscle_step(theta, theta_dot, Theta_eq, A_T, K_p, B_p, K_A, B_A, dl_act, sla
 
 
 class MuscleModel:
+    """The nine muscles of each leg (Table 1, Section 2.1): Eq. 6's moment arms A^T, K_p derived
+    from PCA and the ankle's stiffness (muscles.ankle_stiffness; passive_stiffness), B_p, K_ACT
+    and B_ACT in the paper's ratios to it, and Eqs. 5-11 through muscle_step."""
+
     def __init__(self, params):
         m = params.muscles
         self.A_T = np.array([m.A_T_ankle, m.A_T_knee, m.A_T_hip])   # (3, 9): Eq. 6

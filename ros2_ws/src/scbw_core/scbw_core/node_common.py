@@ -136,7 +136,8 @@ class ScbwNode(Node):
         self.last_seen: dict[str, float] = {}
         self.final_status = None            # the body's last word, when it comes
         self.step = 0                       # the simulation step this node has reached
-        self.dt_ns = 500_000
+        self.dt_ns = 0                      # a node that steps sets it from simulation.dt; until then (and in
+                                            # the recorder, which does not step) statuses are stamped 0
         self.status_pub = self.create_publisher(RunStatus, "/scbw/status")
         self.heartbeat_pub = self.create_publisher(RunStatus, "/scbw/heartbeat")
         self.create_subscription(RunStatus, "/scbw/heartbeat", self._on_heartbeat)

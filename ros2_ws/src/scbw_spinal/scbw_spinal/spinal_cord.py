@@ -16,8 +16,9 @@ from .voluntary import LEG_INDEX, VoluntaryPulse
 
 @njit
 def alpha_motor(u_desc, u_SP, u_reflex, u_v, lo, hi, u_alpha):
-    """Eq. 28 and the motoneuron output (choice C15) into u_alpha (n, legs, 9):
-    u_alpha = clip(u_desc + u_SP + u_reflex + u_v, lo, hi); u_v (n, legs, 9), zeros when no pulse."""
+    """Eq. 26 (Eq. 28 with the voluntary term) and the motoneuron output (choice C15) into u_alpha
+    (n, legs, 9): u_alpha = clip(u_desc + u_SP + u_reflex + u_v, lo, hi); u_v (n, legs, 9), zeros
+    when no pulse."""
     for k in range(u_alpha.shape[0]):
         for leg in range(u_alpha.shape[1]):
             for m in range(u_alpha.shape[2]):
@@ -30,6 +31,10 @@ def alpha_motor(u_desc, u_SP, u_reflex, u_v, lo, hi, u_alpha):
 
 
 class SpinalCord:
+    """The spinal cord (Section 2.2.1): the pattern generator and W_PG (Eqs. 13-14), the segmental
+    reflex (Eq. 15) on the T_pr-delayed joint angles, the descending command delayed by T_sp, the
+    voluntary pulses (Eq. 27) and the alpha motoneurons (Eqs. 26, 28)."""
+
     def __init__(self, params, theta0: np.ndarray, R_t0=None):
         """theta0: (2, 3) joint angles and R_t0 (2,) foot contacts at t = 0 (the history the
         T_pr delay lines start with)."""

@@ -28,6 +28,10 @@ def descending_sum(u_d, u_ves, ves_gate, u_ves_legs, u_desc):
 
 
 class Supraspinal:
+    """The supraspinal system (Section 2.2.2): the cerebro-cerebellar COM channel (Eqs. 16-23) and
+    the vestibulospinal reflex (Eq. 24) behind their delay lines (T_spr, T_ves, T_Rt), combined
+    into u_desc (Eq. 25)."""
+
     def __init__(self, params, theta0, theta_dot0, theta_tr0: float, theta_tr_dot0: float, R_t0):
         """The arguments are the body's signals at t = 0, the history the delay lines start with."""
         self.dt = params.simulation.dt
@@ -86,7 +90,8 @@ class Supraspinal:
         return gate
 
     def descending(self, step0: int, n: int):
-        """u_d + u_ves (n, 2, 9) at steps step0.. (before T_sp), and its parts for recording."""
+        """u_desc = u_d + u_ves (Eq. 25; n, 2, 9) at steps step0.. (before T_sp), and its parts
+        for recording."""
         # theta_hat and its rate, [right, left] x [ankle, knee, hip]: rows 0-1 angles, 2-3 rates
         theta_hat = self.theta_spr.read(step0, n).reshape(n, 4, 3)
         y = x_com_hat(self.cb.p, theta_hat)                                   # Eq. 19, (n, 4)

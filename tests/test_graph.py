@@ -142,16 +142,20 @@ def wait_for_sim_time(seconds, proc, limit=60.0):
 
 
 def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_changes_nothing(tmp_path):
+    """A custom pulse at a given onset, a preset at the right leg's next swing onset (C23), a
+    malformed pulse and one whose onset is already past, sent from other processes while the
+    graph runs: the graph's u_alpha is the headless run's with the two accepted pulses, bit for bit."""
     from scbw_bringup.headless import Simulation
+    from scbw_bringup.pulse import PRESETS
     from scbw_core import cdr
     from scbw_core.params import load_scenario
     from scbw_spinal.voluntary import VoluntaryPulse
 
     path = tmp_path / "pulse.mcap"
-    # the pulse is sent from another process while the graph runs; its onset lies far enough
-    # ahead in simulated time (about 20 s of wall time at the graph's 4x real time) for both pulse
-    # commands to start, find the graph and arrive before it, also on a loaded machine
-    onset, duration, weights, seconds = 80.0, 0.2, [0.5, 0, 0, 0.4, 0, 0, 0, 0, 0], 82.0
+    # the custom pulse's onset lies far enough ahead in simulated time (about 30 s of wall time at
+    # the graph's 4x real time) for the four pulse commands to start, find the graph and arrive
+    # before it, also on a loaded machine
+    onset, duration, weights, seconds = 120.0, 0.2, [0.5, 0, 0, 0.4, 0, 0, 0, 0, 0], 122.0
     run = scbw("run", ZERO_G, "--duration", seconds, "--out", path, "--quiet")
     assert wait_for_sim_time(0.5, run) >= 0.5
     bad = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--leg", "right", "--weights",
@@ -162,14 +166,31 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
                            ",".join(map(str, weights)), "--duration", str(duration), "--at", str(onset)],
                           cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert good.returncode == 0 and "accepted" in good.stderr, good.stderr
+    late = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--leg", "right", "--weights",
+                           ",".join(map(str, weights)), "--duration", "0.1", "--at", "0.2"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert late.returncode != 0 and "REJECTED" in late.stderr and "already past" in late.stderr, late.stderr
+    preset = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--preset", "kick", "--scenario", ZERO_G],
+                            cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert preset.returncode == 0 and "accepted" in preset.stderr, preset.stderr
     code, out, err = finish(run)
     assert code == 0, err
 
     params = load_scenario(ZERO_G)
-    recorded = np.concatenate([cdr.muscle_values(w["samples"]) for w in windows(read_messages(path)[0], "/scbw/u_alpha")])
+    dt = params.simulation.dt
+    messages = read_messages(path)[0]
+    recorded = np.concatenate([cdr.muscle_values(w["samples"]) for w in windows(messages, "/scbw/u_alpha")])
+    spinal = np.concatenate([w["samples"] for w in windows(messages, "/scbw/spinal_state")])
+    u_p, u3 = spinal["right"]["voluntary"], spinal["right"]["u3"]
+    k_kick = int(np.argmax(u_p != 0))                              # the preset: the first pulse to arrive
+    assert 0 < k_kick < int(round(onset / dt)), k_kick
+    assert u3[k_kick - 1] == 0 and u3[k_kick] > 0                 # it starts as u_PG,3 switches on: the swing
+    kick = PRESETS["kick"]
 
     def headless(with_pulse):
         sim = Simulation(params)
+        sim.spinal.add_pulse(VoluntaryPulse(onset=k_kick * dt, duration=kick["duration"],
+                                            amplitude=params.pattern_generator.m_PG, W_V=kick["W_V"]))
         if with_pulse:
             sim.spinal.add_pulse(VoluntaryPulse(onset=onset, duration=duration, amplitude=params.pattern_generator.m_PG,
                                                 W_V={"right": weights}))
@@ -178,10 +199,9 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
         sim.close()
         return u
 
-    with_pulse, without = headless(True), headless(False)
+    with_pulse, without = headless(True), headless(False)          # both with the preset's kick
     n = min(len(recorded), len(with_pulse))
-    assert np.array_equal(recorded[:n], with_pulse[:n])            # the graph ran the pulse, and only it
-    dt = params.simulation.dt
+    assert np.array_equal(recorded[:n], with_pulse[:n])            # the graph ran the two pulses, and only them
     T_sp = params.delays.T_sp[params.delays.muscle_joint.astype(int)]
     diff = with_pulse - without
     first = np.argmax(np.any(diff != 0, axis=(1, 2)))

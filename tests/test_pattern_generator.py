@@ -99,18 +99,13 @@ def test_onset_phase_is_where_each_sampled_pulse_switches_on(params, scenario):
         assert abs(pg.onset_phase(2) - 0.59) > 0.01          # the default moved u_PG,3 (D4)
 
 
-def test_pulse_presets_start_where_the_scenarios_u_PG3_switches_on():
-    """`scbw pulse --preset` without --at (C23): the right leg's next swing onset in the running
-    scenario's pattern generator, at least PRESET_LEAD_S ahead of the graph's clock."""
-    from scbw_bringup.pulse import PRESET_LEAD_S, PulseArgumentError, next_swing_onset
+
+def test_next_onset_time_is_the_first_switch_on_from_then(params):
     from scbw_core.params import load_scenario
-    p = load_scenario("normal_walking")
-    pg = PatternGenerator(p)
-    for t_now in (0.0, 3.217, 10.5):
-        onset = next_swing_onset(p, t_now)
-        assert t_now + PRESET_LEAD_S <= onset < t_now + PRESET_LEAD_S + 1.0 / pg.f_PG
-        u3 = pg.pulses([onset - 1e-4, onset + 1e-4])[:, 0, 2]
-        assert u3[0] == 0 and u3[1] > 0, (t_now, onset, u3)
-    a2 = p.with_values({"pattern_generator.reset_on_contact": True})   # A2: the clock does not give the phase
-    with pytest.raises(PulseArgumentError, match="--at"):
-        next_swing_onset(a2, 1.0)
+    pg = PatternGenerator(load_scenario("normal_walking"))
+    for leg in (0, 1):
+        for t_from in (0.0, 3.217, 10.5):
+            t_on = pg.next_onset_time(2, leg, t_from)
+            assert t_from <= t_on < t_from + 1.0 / pg.f_PG
+            u3 = pg.pulses([t_on - 1e-6, t_on + 1e-6])[:, leg, 2]
+            assert u3[0] == 0 and u3[1] > 0, (leg, t_from, t_on)

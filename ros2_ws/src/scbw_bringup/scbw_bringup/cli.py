@@ -357,12 +357,10 @@ def cmd_bench(args) -> int:
 
 
 def cmd_pulse(args) -> int:
-    from .pulse import PulseArgumentError, check_cli_values, next_swing_onset, send
+    from .pulse import PulseArgumentError, check_cli_values, send
     params = load_scenario(args.scenario)
     try:
         check_cli_values(args)
-        if args.preset and args.at is None:
-            next_swing_onset(params, 0.0)      # refuses, before any node starts, a phase the clock does not give (A2)
     except PulseArgumentError as exc:
         print(f"scbw pulse: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

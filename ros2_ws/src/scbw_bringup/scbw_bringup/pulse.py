@@ -7,9 +7,10 @@
 The presets are the paper's distributions W_V of Sections 3.2.1 (kicking) and 3.2.2
 (stepping over, with its reflex thresholds while the pulse is on), on both legs; their
 amplitude is m_PG and their duration a choice (docs/MODEL.md, C23). Without --at, a preset starts
-at the right leg's next swing onset, where u_PG,3 switches on in the scenario's pattern generator
-(phase 0.562 in the default, whose epochs are fitted; 0.59 with Table 2's), a custom pulse at the
-spinal node's next window. A scenario whose phase restarts at touch-down (addition A2) needs --at. The spinal node answers on
+at the right leg's next swing onset after the spinal node takes it: the node finds it in its own
+pattern generator, where u_PG,3 switches on (phase 0.562 in the default, whose epochs are fitted;
+0.59 with Table 2's). A custom pulse without --at starts at the spinal node's next window. An --at
+that the spinal cord has already computed past is refused. The spinal node answers on
 /scbw/status whether it accepted the pulse; this command prints that answer and exits
 non-zero on a rejection or when no graph answers.
 """
@@ -28,10 +29,6 @@ PRESETS = {
     "step_over": {"W_V": {"right": [0.7, 0, 0.55, 0, 0.3, 0, 0, 0, 0], "left": [0.2, 0, 0, 0, 0.3, 0, 0, 0, 0]},
                   "duration": 0.25, "theta_th": {"right": [0.35, -0.65, 0.55]}},
 }
-SWING_PULSE = 2              # u_PG,3 (IP, BFS, TA, RF: swing flexion): its onset begins the swing
-# simulated time a preset's onset lies ahead of the graph's clock, for the message to reach the spinal
-# node before its onset: at the graph's 3-5 x real time, 10-17 ms of wall time
-PRESET_LEAD_S = 0.05
 WAIT_FOR_GRAPH_S = 20.0
 
 
@@ -47,40 +44,31 @@ def numbers(text: str, n: int, what: str) -> list[float]:
         vals = [float(p) for p in parts]
     except ValueError:
         raise PulseArgumentError(f"{what}: expected numbers, got '{text}'") from None
+    if not all(math.isfinite(v) for v in vals):
+        raise PulseArgumentError(f"{what}: expected finite numbers, got '{text}'")
     return vals
 
 
-def next_swing_onset(params, t_now: float, leg: int = 0) -> float:
-    """The first time (s) after t_now + PRESET_LEAD_S at which u_PG,3 switches on in a leg
-    (0 right, 1 left) of the scenario's pattern generator (Eq. 13). Raises PulseArgumentError when
-    the phase restarts at touch-down (addition A2): the running graph's phase is then not the clock's."""
-    from scbw_spinal.pattern_generator import PatternGenerator
-    if params.pattern_generator.reset_on_contact:
-        raise PulseArgumentError("the scenario's pattern generator restarts its phase at touch-down "
-                                 "(pattern_generator.reset_on_contact, addition A2), so the swing onset cannot be "
-                                 "read from the clock: give --at SIM_TIME")
-    pg = PatternGenerator(params)
-    t0 = t_now + PRESET_LEAD_S
-    s_now = float(pg.phase([t0])[0, leg])
-    dphase = (pg.onset_phase(SWING_PULSE) - s_now) % 1.0
-    return t0 + dphase / pg.f_PG
-
-
-def build(args, params, t_now: float):
-    """(VoluntaryPulse fields) from the command line; raises PulseArgumentError."""
+def build(args, params):
+    """(VoluntaryPulse fields: onset_mode, onset, duration, amplitude, W_V, theta_th) from the command
+    line; raises PulseArgumentError."""
+    from scbw_spinal.pulse_message import ONSET_AT_TIME, ONSET_NEXT_SWING_RIGHT
+    mode = ONSET_AT_TIME
     if args.preset:
         p = PRESETS[args.preset]
         W_V, theta_th = p["W_V"], p["theta_th"]
         duration = args.duration if args.duration is not None else p["duration"]
         amplitude = args.amplitude if args.amplitude is not None else params.pattern_generator.m_PG
-        onset = args.at if args.at is not None else next_swing_onset(params, t_now)
+        onset = args.at if args.at is not None else -1.0
+        if args.at is None:
+            mode = ONSET_NEXT_SWING_RIGHT
     else:                                   # check_cli_values has vetted the custom pulse's arguments
         W_V = {args.leg: numbers(args.weights, 9, "--weights")}
         theta_th = {args.leg: numbers(args.threshold, 3, "--threshold")} if args.threshold else {}
         duration = args.duration
         amplitude = args.amplitude if args.amplitude is not None else params.pattern_generator.m_PG
         onset = args.at if args.at is not None else -1.0
-    return onset, duration, amplitude, W_V, theta_th
+    return mode, onset, duration, amplitude, W_V, theta_th
 
 
 def send(args, params) -> int:
@@ -114,8 +102,9 @@ def send(args, params) -> int:
             print("scbw pulse: error: no running graph answered (no /clock, or no scbw_spinal node "
                   "subscribing to /scbw/voluntary_pulse)", file=sys.stderr)
             return 1
-        onset, duration, amplitude, W_V, theta_th = build(args, params, latest["t"])
-        msg = VoluntaryPulse(id=pulse_id, onset=float(onset), duration=float(duration), amplitude=float(amplitude))
+        mode, onset, duration, amplitude, W_V, theta_th = build(args, params)
+        msg = VoluntaryPulse(id=pulse_id, onset_mode=mode, onset=float(onset), duration=float(duration),
+                             amplitude=float(amplitude))
         t = latest["t"]
         msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9)) % 1_000_000_000
         for leg, w in W_V.items():
@@ -150,6 +139,11 @@ def check_cli_values(args) -> None:
     a leg or a list the message cannot carry never does."""
     if not args.preset and (args.leg is None or args.weights is None or args.duration is None):
         raise PulseArgumentError("give --preset kick|step_over, or --leg, --weights and --duration")
+    if args.preset:
+        given = [f"--{n}" for n in ("leg", "weights", "threshold") if getattr(args, n) is not None]
+        if given:
+            raise PulseArgumentError(f"--preset {args.preset} sets the legs, weights and thresholds itself; "
+                                     f"drop {', '.join(given)} (or give a custom pulse without --preset)")
     if args.leg is not None and args.leg not in ("right", "left"):
         raise PulseArgumentError(f"--leg: expected 'right' or 'left', got '{args.leg}'")
     if args.weights is not None:
@@ -160,5 +154,8 @@ def check_cli_values(args) -> None:
         v = getattr(args, name)
         if v is not None and not math.isfinite(v) and not args.allow_malformed:
             raise PulseArgumentError(f"--{name}: expected a finite number, got {v}")
+    if args.at is not None and args.at < 0 and not args.allow_malformed:
+        raise PulseArgumentError(f"--at: expected a simulated time >= 0 s, got {args.at} "
+                                 "(without --at a pulse starts at the next window, a preset at the next swing)")
     if args.duration is not None and args.duration <= 0 and not args.allow_malformed:
         raise PulseArgumentError(f"--duration: expected a number of seconds > 0, got {args.duration}")

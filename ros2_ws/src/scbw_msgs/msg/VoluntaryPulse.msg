@@ -1,6 +1,10 @@
 # A voluntary pulse u_p superposed on the spinal pattern (Eqs. 27-28, Sections 3.2.1-3.2.2).
 std_msgs/Header header
 string id                        # free text, echoed in the status
+uint8 ONSET_AT_TIME = 0          # onset_mode: at `onset`
+uint8 ONSET_NEXT_SWING_RIGHT = 1 # at the right leg's next swing onset (u_PG,3 switching on) after the
+uint8 ONSET_NEXT_SWING_LEFT = 2  #   spinal node takes the pulse (the left leg's); `onset` is not read
+uint8 onset_mode
 float64 onset                    # s, simulated time the cortical pulse starts; < 0: at the next window
 float64 duration                 # s, > 0
 float64 amplitude                # u_p while on

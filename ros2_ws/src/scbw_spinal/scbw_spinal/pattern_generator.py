@@ -137,6 +137,13 @@ class PatternGenerator:
             raise ValueError(f"u_PG,{i + 1} never switches on (h = 1)")
         return float((self.phi[i] - half) % 1.0)
 
+    def next_onset_time(self, i: int, leg: int, t_from: float) -> float:
+        """The first time (s) at or after t_from at which pulse u_PG,i+1 (i = 0..3) switches on in
+        leg (0 right, 1 left), with the phases as they now are (a phase reset of addition A2 before
+        then would move it)."""
+        s_from = float(self.phase([t_from])[0, leg])
+        return t_from + ((self.onset_phase(i) - s_from) % 1.0) / self.f_PG
+
     def on_intervals(self) -> list[list[tuple[float, float]]]:
         """Analytic on-intervals of pulses 1-4 in cycles, within [0, 1) (for tests and figures)."""
         out = []

@@ -6,10 +6,15 @@ import math
 from .voluntary import PulseError, VoluntaryPulse
 
 MUSCLE_FIELDS = ("ip", "gm", "bfs", "va", "ta", "so", "rf", "bfl", "gc")
+ONSET_AT_TIME, ONSET_NEXT_SWING_RIGHT, ONSET_NEXT_SWING_LEFT = 0, 1, 2     # VoluntaryPulse.onset_mode
+SWING_PULSE = 2              # u_PG,3 (IP, BFS, TA, RF: swing flexion): its onset begins a leg's swing
 
 
-def from_message(msg, default_onset: float) -> VoluntaryPulse:
-    """A validated pulse; onset < 0 means `default_onset` (the next window). Raises PulseError."""
+def from_message(msg, default_onset: float, cord=None) -> VoluntaryPulse:
+    """A validated pulse. default_onset (s) is the spinal cord's next window: onset < 0 means it,
+    and an onset before it is refused (that part of the pulse could no longer be applied). With
+    onset_mode ONSET_NEXT_SWING_*, the pulse starts at that leg's first swing onset (u_PG,3 on)
+    from default_onset on, in `cord`'s pattern generator (choice C23). Raises PulseError."""
     weights, thresholds = {}, {}
     for leg in ("right", "left"):
         if getattr(msg, f"{leg}_active"):
@@ -17,16 +22,31 @@ def from_message(msg, default_onset: float) -> VoluntaryPulse:
         if getattr(msg, f"{leg}_threshold_override"):
             th = getattr(msg, f"{leg}_threshold")
             thresholds[leg] = [th.ankle, th.knee, th.hip]
-    onset = msg.onset
-    if not math.isfinite(onset):
-        raise PulseError(f"onset must be a finite number, got {onset!r}")
-    return VoluntaryPulse(onset=default_onset if onset < 0 else onset, duration=msg.duration,
+    mode = getattr(msg, "onset_mode", ONSET_AT_TIME)
+    if mode in (ONSET_NEXT_SWING_RIGHT, ONSET_NEXT_SWING_LEFT):
+        if cord is None:
+            raise PulseError("onset at the next swing: the run has not started")
+        onset = cord.pg.next_onset_time(SWING_PULSE, mode - ONSET_NEXT_SWING_RIGHT, default_onset)
+    elif mode != ONSET_AT_TIME:
+        raise PulseError(f"onset_mode must be {ONSET_AT_TIME} (at onset), {ONSET_NEXT_SWING_RIGHT} (the right "
+                         f"leg's next swing) or {ONSET_NEXT_SWING_LEFT} (the left leg's), got {mode}")
+    else:
+        onset = msg.onset
+        if not math.isfinite(onset):
+            raise PulseError(f"onset must be a finite number, got {onset!r}")
+        if onset < 0:
+            onset = default_onset
+        elif onset < default_onset:
+            raise PulseError(f"onset {onset:.4f} s is already past: the spinal cord has computed up to "
+                             f"{default_onset:.4f} s")
+    return VoluntaryPulse(onset=onset, duration=msg.duration,
                           amplitude=msg.amplitude, W_V=weights, theta_th=thresholds)
 
 
 def to_message(pulse: VoluntaryPulse, msg_cls, pulse_id: str = ""):
     msg = msg_cls()
     msg.id = pulse_id
+    msg.onset_mode = ONSET_AT_TIME
     msg.onset, msg.duration, msg.amplitude = float(pulse.onset), float(pulse.duration), float(pulse.amplitude)
     for leg, w in pulse.W_V.items():
         setattr(msg, f"{leg}_active", True)

@@ -62,7 +62,7 @@ class SpinalNode(ScbwNode):
     def _on_pulse(self, msg) -> None:
         label = f"pulse '{msg.id}'" if msg.id else "pulse"
         try:
-            pulse = from_message(msg, default_onset=self.next_window * self.dt)
+            pulse = from_message(msg, default_onset=self.next_window * self.dt, cord=self.cord)
         except PulseError as exc:
             self.status(self._RunStatus.PULSE_REJECTED, f"{label} rejected: {exc}")
             return

@@ -1,0 +1,76 @@
+"""Voluntary pulses as the spinal node takes them from /scbw/voluntary_pulse (Eqs. 27-28, C23):
+the onset modes, the refusal of a past onset, and the checks of `scbw pulse`'s command line."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from scbw_core.params import load_scenario
+from scbw_spinal.pulse_message import (MUSCLE_FIELDS, ONSET_AT_TIME, ONSET_NEXT_SWING_LEFT, ONSET_NEXT_SWING_RIGHT,
+                                       from_message)
+from scbw_spinal.spinal_cord import SpinalCord
+from scbw_spinal.voluntary import PulseError
+
+
+def message(onset_mode=ONSET_AT_TIME, onset=-1.0, duration=0.15, amplitude=1.2):
+    """The fields of a scbw_msgs/VoluntaryPulse on the right leg (no ROS needed)."""
+    zero = SimpleNamespace(**{m: 0.0 for m in MUSCLE_FIELDS})
+    right = SimpleNamespace(**{m: w for m, w in zip(MUSCLE_FIELDS, [0.2, 0, 0, 0, 0.2, 0, 0, 0, 0])})
+    joints = SimpleNamespace(ankle=0.0, knee=0.0, hip=0.0)
+    return SimpleNamespace(onset_mode=onset_mode, onset=onset, duration=duration, amplitude=amplitude,
+                           right_active=True, right_weights=right, left_active=False, left_weights=zero,
+                           right_threshold_override=False, right_threshold=joints,
+                           left_threshold_override=False, left_threshold=joints)
+
+
+@pytest.fixture(scope="module")
+def cord():
+    return SpinalCord(load_scenario("normal_walking"), np.zeros((2, 3)))
+
+
+def test_onset_modes(cord):
+    now = 7.25                                   # the spinal cord's next window, s
+    assert from_message(message(onset=-1.0), now, cord).onset == now
+    assert from_message(message(onset=9.0), now, cord).onset == 9.0
+    for mode, leg in ((ONSET_NEXT_SWING_RIGHT, 0), (ONSET_NEXT_SWING_LEFT, 1)):
+        p = from_message(message(onset_mode=mode, onset=123.0), now, cord)       # onset is not read
+        assert p.onset == cord.pg.next_onset_time(2, leg, now)
+        assert now <= p.onset < now + 1.0 / cord.pg.f_PG
+        u3 = cord.pg.pulses([p.onset - 1e-6, p.onset + 1e-6])[:, leg, 2]
+        assert u3[0] == 0 and u3[1] > 0
+    right = from_message(message(onset_mode=ONSET_NEXT_SWING_RIGHT), now, cord).onset
+    left = from_message(message(onset_mode=ONSET_NEXT_SWING_LEFT), now, cord).onset
+    assert abs(abs(right - left) - 0.5 / cord.pg.f_PG) < 1e-9                 # the legs half a cycle apart
+
+
+@pytest.mark.parametrize("msg, fragment", [
+    (message(onset=7.0), "already past"),
+    (message(onset=float("nan")), "finite"),
+    (message(onset_mode=7), "onset_mode must be"),
+    (message(duration=0.0), "duration must be > 0"),
+])
+def test_a_pulse_that_cannot_be_applied_as_sent_is_refused(cord, msg, fragment):
+    with pytest.raises(PulseError, match=fragment):
+        from_message(msg, 7.25, cord)
+
+
+def test_a_swing_onset_needs_a_running_cord():
+    with pytest.raises(PulseError, match="not started"):
+        from_message(message(onset_mode=ONSET_NEXT_SWING_RIGHT), 0.0, None)
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--preset", "kick", "--leg", "left"], "drop --leg"),
+    (["--preset", "kick", "--weights", "1,0,0,0,0,0,0,0,0"], "drop --weights"),
+    (["--preset", "step_over", "--at", "-5"], "--at: expected a simulated time >= 0"),
+    (["--leg", "right", "--weights", "inf,0,0,0,0,0,0,0,0", "--duration", "0.1"], "finite numbers"),
+    (["--leg", "right", "--weights", "1,0,0", "--duration", "0.1"], "expected 9"),
+])
+def test_scbw_pulse_refuses_bad_command_lines_before_any_node_starts(args, fragment):
+    from scbw_bringup.cli import build_parser
+    from scbw_bringup.pulse import PulseArgumentError, check_cli_values
+    parsed = build_parser().parse_args(["pulse", *args])
+    with pytest.raises(PulseArgumentError, match=fragment):
+        check_cli_values(parsed)

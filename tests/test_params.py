@@ -146,6 +146,11 @@ def test_cli_unknown_scenario():
     ("run", ["--headless", "--change", "1", "vestibulospinal.output_scale=-1"], "vestibulospinal.output_scale"),
     ("run", ["--headless", "--change", "1", "vestibulospinal.output_scale=1,2"], "expected one value, KEY=V"),
     ("run", ["--change", "1", "vestibulospinal.output_scale=0"], "--change needs --headless"),
+    ("run", ["--headless", "--change", "1", "vestibulospinal.output_scale"], "expected KEY=V, one number"),
+    ("run", ["--headless", "--change", "1", "vestibulospinal.output_scale=0", "--change", "1",
+             "vestibulospinal.output_scale=1"], "'vestibulospinal.output_scale' is changed twice at 1 s"),
+    ("tune", ["--popsize", "1"], "--popsize: expected a whole number >= 2"),
+    ("tune", ["--sigma", "5"], "--sigma: expected a number in (0, 1]"),
 ])
 def test_commands_reject_bad_command_line_values(command, args, fragment):
     proc = run_cli(command, "normal_walking", *args, timeout=120)

@@ -223,9 +223,42 @@ def test_a_truncated_recording_still_reports_what_it_holds(tmp_path, params):
     p = run_report(cut, "--out", tmp_path / "rep")
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
-    assert out["truncated"] is True and "truncated" in p.stderr
+    assert out["truncated"] is True and "cut short or damaged" in p.stderr
     m = json.loads((tmp_path / "rep" / "metrics.json").read_text())
     assert 2.0 < m["duration_s"] < 8.0
+    # replay finds the channels' types in the records the cut file holds (it has no summary)
+    from scbw_bringup.reading import channel_types
+    assert channel_types(cut)["/scbw/body_state"] == channel_types(path)["/scbw/body_state"] == "scbw_msgs/msg/BodyState"
+
+
+def test_a_damaged_recording_reports_what_it_holds_before_the_damage(tmp_path, params):
+    path = synthetic_recording(tmp_path / "full.mcap", params, seconds=8.0)
+    from mcap.reader import make_reader
+    with open(path, "rb") as fh:
+        chunks = make_reader(fh).get_summary().chunk_indexes
+    assert len(chunks) >= 4
+    data = bytearray(path.read_bytes())
+    k = chunks[len(chunks) // 2].chunk_start_offset + chunks[len(chunks) // 2].chunk_length // 2
+    data[k:k + 400] = bytes(400)                      # a chunk in the middle that no longer decompresses
+    bad = tmp_path / "damaged.mcap"
+    bad.write_bytes(bytes(data))
+    p = run_report(bad, "--out", tmp_path / "rep")
+    assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
+    assert json.loads(p.stdout)["truncated"] is True and "cut short or damaged" in p.stderr
+    assert 2.0 < json.loads((tmp_path / "rep" / "metrics.json").read_text())["duration_s"] < 8.0
+
+
+def test_a_directory_or_an_output_that_is_a_file_is_refused_and_nothing_is_written(tmp_path, params):
+    p = run_report(tmp_path)
+    assert p.returncode == 2 and "is a directory, expected an MCAP file" in p.stderr and "Traceback" not in p.stderr
+    path = synthetic_recording(tmp_path / "run.mcap", params, seconds=3.0)
+    taken = tmp_path / "taken.json"
+    taken.write_text("{}")
+    p = run_report(path, "--out", taken)
+    assert p.returncode == 2 and "exists and is not a directory" in p.stderr and "Traceback" not in p.stderr
+    assert taken.read_text() == "{}"
+    p = run_report(tmp_path / "missing.mcap", "--out", tmp_path / "never")
+    assert p.returncode == 2 and not (tmp_path / "never").exists()
 
 
 def test_the_knee_torque_budget_reads_the_muscles_spring_and_the_strut():

@@ -129,6 +129,14 @@ def positive_int(text: str) -> int:
     return v
 
 
+def population_size(text: str) -> int:
+    v = positive_int(text)
+    if v < 2:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 2 (CMA-ES ranks at least two candidates "
+                                         f"a generation), got '{text}'")
+    return v
+
+
 def positive_float(text: str) -> float:
     v = non_negative_float(text)
     if v == 0:
@@ -203,8 +211,8 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("scenario", help="scenario name or file with a [free] table")
     tune.add_argument("--duration", type=positive_seconds, default=10.0)
     tune.add_argument("--generations", type=positive_int, default=60)
-    tune.add_argument("--popsize", type=positive_int, default=10)
-    tune.add_argument("--sigma", type=positive_float, default=0.25, help="initial step, fraction of each range")
+    tune.add_argument("--popsize", type=population_size, default=10)
+    tune.add_argument("--sigma", type=unit_fraction, default=0.25, help="initial step, fraction of each range (0, 1]")
     tune.add_argument("--seed", type=positive_int, default=1)
     tune.add_argument("--target-speed", type=positive_float, default=1.2, help="m/s")
     tune.add_argument("--speed-weight", type=non_negative_float, default=10.0,
@@ -306,10 +314,14 @@ def run_changes(args, params, duration: float, origin: str = "run: --change") ->
         if not (math.isfinite(t) and 0.0 < t < duration):
             raise ParamError(f"{origin}: expected a time in seconds between 0 and the run's {duration:g} s, "
                              f"got '{t_text}'")
+        if "=" not in spec:
+            raise ParamError(f"{origin}: '{spec}': expected KEY=V, one number (e.g. vestibulospinal.output_scale=0)")
         key, values = parse_spec(spec, origin)
         if len(values) != 1:
             raise ParamError(f"{origin}: '{spec}': expected one value, KEY=V")
         check_changeable([key], origin)
+        if key in by_time.get(t, {}):
+            raise ParamError(f"{origin}: '{key}' is changed twice at {t:g} s ({by_time[t][key]:g} and {values[0]:g})")
         by_time.setdefault(t, {})[key] = values[0]
     changes = sorted(by_time.items())
     for t, values in changes:          # each change applies to what the run has then: check them in turn
@@ -396,7 +408,7 @@ def cmd_report(args) -> int:
                       "joints_vs_normative": m["joints_vs_normative"], "grf_bw": m["grf_bw"],
                       "truncated": m["truncated"], "report_seconds": round(m["report_seconds"], 2)}, indent=2))
     if m["truncated"]:
-        print("scbw report: the recording is truncated; the report covers what it holds", file=sys.stderr)
+        print("scbw report: the recording is cut short or damaged; the report covers what it holds", file=sys.stderr)
     return 0
 
 

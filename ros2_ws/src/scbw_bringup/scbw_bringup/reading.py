@@ -18,26 +18,37 @@ WINDOW_KINDS = {"/scbw/initial_state": cdr.BODY_STATE, "/scbw/body_state": cdr.B
                 "/scbw/u_desc": cdr.MUSCLE_COMMAND, "/scbw/spinal_state": cdr.SPINAL_STATE}
 
 
-def read_messages(path: str | Path, topics=None):
-    """(topic, log_time_ns, data bytes) in file order; tolerates a truncated file (returns what
-    it holds, `truncated` set in the second value)."""
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
-
+def check_recording(path: str | Path) -> Path:
+    """path as a Path, or RecordingError saying why it is not a readable MCAP file."""
     path = Path(path)
     if not path.exists():
         raise RecordingError(f"{path}: no such file")
+    if path.is_dir():
+        raise RecordingError(f"{path}: is a directory, expected an MCAP file")
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot be read: {exc.strerror}") from None
+    if head != b"\x89MCAP0\r\n":
+        raise RecordingError(f"{path}: not an MCAP file")
+    return path
+
+
+def read_messages(path: str | Path, topics=None):
+    """(topic, log_time_ns, data bytes) in file order; tolerates a file cut short or damaged (a
+    chunk that does not decompress): returns what it holds, `truncated` set in the second value."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    path = check_recording(path)
     out, truncated, metadata = [], False, {}
     with open(path, "rb") as fh:
-        head = fh.read(8)
-        if head != b"\x89MCAP0\r\n":
-            raise RecordingError(f"{path}: not an MCAP file")
-        fh.seek(0)
-        reader = make_reader(fh)
+        reader = make_reader(fh, validate_crcs=True)        # damage inside a chunk is found, not read as data
         try:
             for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
                 out.append((channel.topic, message.log_time, message.data))
-        except (McapError, EOFError, ValueError, OSError):
+        except (McapError, EOFError, ValueError, OSError, RuntimeError):     # RuntimeError: LZ4/zstd
             truncated = True
             if not out:
                 out = _scan(path, topics)
@@ -49,6 +60,34 @@ def read_messages(path: str | Path, topics=None):
     return out, truncated, metadata
 
 
+def channel_types(path: str | Path) -> dict[str, str]:
+    """{topic: message type name} of a recording's channels, from its summary or, in a file cut
+    short or damaged, from the schema and channel records it holds."""
+    from mcap.reader import make_reader
+    from mcap.records import Channel, Schema
+    from mcap.stream_reader import StreamReader
+
+    path = check_recording(path)
+    try:
+        with open(path, "rb") as fh:
+            summary = make_reader(fh).get_summary()
+        if summary is not None:
+            return {ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()}
+    except Exception:                # no usable summary: read the records that are there
+        pass
+    schemas, types = {}, {}
+    with open(path, "rb") as fh:
+        try:
+            for rec in StreamReader(fh, skip_magic=False).records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec.name
+                elif isinstance(rec, Channel) and rec.schema_id in schemas:
+                    types[rec.topic] = schemas[rec.schema_id]
+        except Exception:
+            pass
+    return types
+
+
 def _scan(path: Path, topics):
     """Messages of a file cut short (no summary section): read records sequentially."""
     from mcap.stream_reader import StreamReader
@@ -58,7 +97,7 @@ def _scan(path: Path, topics):
     out, channels = [], {}
     with open(path, "rb") as fh:
         try:
-            for rec in StreamReader(fh, skip_magic=False).records:
+            for rec in StreamReader(fh, skip_magic=False, validate_crcs=True).records:
                 if isinstance(rec, Channel):
                     channels[rec.id] = rec.topic
                 elif isinstance(rec, Message) and rec.channel_id in channels:

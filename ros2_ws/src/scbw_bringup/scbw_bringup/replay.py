@@ -6,7 +6,7 @@ import gc
 import sys
 import time
 
-from .reading import RecordingError, read_messages
+from .reading import RecordingError, channel_types, read_messages
 from .recorder_node import msg_class
 
 PROGRESS_EVERY_S = 2.0
@@ -25,19 +25,15 @@ def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for
     find the publishers; with wait_for_subscribers, until every topic has one (at most wait_limit_s).
     Sleeps until SPIN_BEFORE_DUE_S before each message is due, then polls the clock."""
     import rclpy
-    from mcap.reader import make_reader
     from scbw_core.node_common import qos_for
 
     messages, truncated, _ = read_messages(path, topics=topics)
     if not messages:
         raise RecordingError(f"{path}: no messages" + (f" on {', '.join(topics)}" if topics else ""))
-    with open(path, "rb") as fh:
-        reader = make_reader(fh)
-        summary = reader.get_summary()
-        types = {}
-        if summary is not None:
-            for ch in summary.channels.values():
-                types[ch.topic] = summary.schemas[ch.schema_id].name
+    if truncated:
+        print(f"scbw replay: {path} is cut short or damaged; replaying the {len(messages)} messages it holds",
+              file=sys.stderr)
+    types = channel_types(path)
     missing = sorted({t for t, _, _ in messages} - set(types))
     if missing:
         raise RecordingError(f"{path}: no channel information for {', '.join(missing)} (a truncated file)")
@@ -73,10 +69,12 @@ def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for
                 last_report = now
                 print(f"  replay: t = {(log_time - t0_log) * 1e-9:7.2f} s of {(messages[-1][1] - t0_log) * 1e-9:.2f} s, "
                       f"{i + 1}/{len(messages)} messages", file=sys.stderr, flush=True)
-        for _ in range(20):
+        sent_s = time.monotonic() - t0
+        for _ in range(20):                  # let the middleware deliver the last messages before we leave
             rclpy.spin_once(node, timeout_sec=0.05)
         if progress:
-            print(f"  replay: done, {len(messages)} messages in {time.monotonic() - t0:.2f} s", file=sys.stderr)
+            print(f"  replay: done, {len(messages)} messages in {sent_s:.2f} s "
+                  f"(the recording's {(messages[-1][1] - t0_log) * 1e-9 / rate:.2f} s at rate {rate:g})", file=sys.stderr)
         return 0
     finally:
         node.destroy_node()

@@ -112,10 +112,12 @@ def load_run(path: str | Path) -> Run:
     initial = None
     if "/scbw/initial_state" in topics:
         initial = M.body_arrays(windows(messages, "/scbw/initial_state")[0]["samples"])
-    n = len(b["q"])
+    # a file cut short or damaged may hold fewer samples of one stream than of another: keep the steps all hold
+    n = min(len(a) for a in (b["q"], act, u_PG) if a is not None)
     trim = lambda a: None if a is None else a[:n]
-    return Run(path, b["dt"], b["step"] * b["dt"], b["q"], b["qd"], b["grf_x"], b["grf_y"], b["R_t"], trim(act),
-               trim(u_PG), trim(u_p), params, scenario, truncated, topics, initial, changes_of(metadata, b["dt"]))
+    return Run(path, b["dt"], trim(b["step"]) * b["dt"], trim(b["q"]), trim(b["qd"]), trim(b["grf_x"]),
+               trim(b["grf_y"]), trim(b["R_t"]), trim(act), trim(u_PG), trim(u_p), params, scenario, truncated, topics,
+               initial, changes_of(metadata, b["dt"]))
 
 
 def params_of(metadata: dict):
@@ -751,9 +753,11 @@ def _save(fig, path: Path) -> Path:
 def report(path, out_dir, other_path=None, speed: str | None = None, log=None) -> dict:
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise RecordingError(f"--out {out_dir}: exists and is not a directory (the report writes a directory)")
     run = load_run(path)
     other = load_run(other_path) if other_path else None
+    out_dir.mkdir(parents=True, exist_ok=True)                  # only once both recordings have been read
     m = metrics(run, speed_override=speed)
     if other is not None:
         m["compare"] = compare_metrics(run, other)
@@ -800,7 +804,7 @@ def write_index(out_dir: Path, run: Run, m: dict, figs) -> None:
     params = html.escape(json.dumps(run.params.as_dict(), indent=1))
     imgs = "".join(f'<figure><img src="{f.name}" alt="{f.stem}"><figcaption>{f.stem}</figcaption></figure>'
                    for f in figs)
-    trunc = "<p><b>The recording is truncated; this report covers what it holds.</b></p>" if run.truncated else ""
+    trunc = "<p><b>The recording is cut short or damaged; this report covers what it holds.</b></p>" if run.truncated else ""
     (out_dir / "index.html").write_text(f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>SCBW report: {html.escape(run.scenario)}</title>
 <style>body{{font-family:sans-serif;max-width:1200px;margin:auto}} img{{max-width:100%}}

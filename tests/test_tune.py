@@ -125,6 +125,9 @@ def test_one_generation_stays_in_bounds(tmp_path):
     assert -0.4 <= best["values"]["muscles.Theta_eq[1]"] <= 0.0
     assert 1.0 <= best["values"]["cerebrocerebellum.output_scale"] <= 100.0
     assert best["summary"]["sim_duration_s"] == pytest.approx(0.3)
+    beside = load_scenario(str(out.with_suffix(".toml")))           # the best as a scenario that runs
+    assert beside.muscles.Theta_eq[1] == best["values"]["muscles.Theta_eq[1]"]
+    assert beside.cerebrocerebellum.output_scale == best["values"]["cerebrocerebellum.output_scale"]
     assert best["summary"]["dt_half"]["sim_duration_s"] == pytest.approx(0.3)
     assert set(best["summary"]["posture"]) == {"knee_excess_rad", "trunk_excess_rad", "ankle_at_limit"}
     assert best["summary"]["timing"]["strike_phase_error"] == 0.5      # 0.3 s: no strike after the first cycle
@@ -658,3 +661,19 @@ def test_the_loop_term_from_every_start_is_the_mean_of_their_ablations(normal_wa
     assert s4["loops"] == pytest.approx(mean) and len(s4["loops_by_start"]) == 4
     assert every == pytest.approx(base + 10.0 * sum(mean.values()))
     assert every > nominal                                   # the perturbed starts' terms are larger here
+
+
+def test_the_best_candidates_scenario_loads_as_the_candidate(tmp_path):
+    """scbw tune writes its best beside the JSON as a scenario (tune.write_best): loaded, it is the
+    tuned scenario with the best values, its [free] table kept, so it runs and can be tuned on."""
+    from scbw_bringup.tune import write_best
+    params = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_95.toml"))
+    values = {k: lo + 0.37 * (hi - lo) for k, (lo, hi) in params.free.items()}
+    out = tmp_path / "best.json"
+    write_best(params, {"cost": 123.4, "values": values, "summary": {}, "generation": 6}, out)
+    assert json.loads(out.read_text())["values"] == values
+    loaded = load_scenario(str(out.with_suffix(".toml")))
+    assert loaded.as_dict() == params.with_values(values).as_dict()
+    assert loaded.muscles.slack_viscosity is False                      # a key the scenario sets, kept
+    assert dict(loaded.free) == dict(params.free) and loaded.duration_s == params.duration_s
+    assert loaded.scenario_name == "tune_normal_walking_95_best" and "generation 7" in loaded.description

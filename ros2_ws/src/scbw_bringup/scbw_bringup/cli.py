@@ -421,6 +421,9 @@ def cmd_tune(args) -> int:
                          "reset_on_contact, addition A2); the timing term measures strikes against the "
                          "free-running pattern generator and means nothing then")
     from .tune import tune
+    if args.out.suffix == ".toml":
+        raise ParamError(f"--out {args.out}: give a .json name; the best candidate's scenario is written beside it "
+                         "with .toml")
     names = (flag[2:].replace("-", "_") for flag, _, _ in TUNE_TERM_WEIGHTS)    # --knee-weight -> knee_weight
     weights = {name: getattr(args, name) for name in names}
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,

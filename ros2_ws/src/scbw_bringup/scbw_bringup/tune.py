@@ -635,12 +635,61 @@ def _worker(args):
     return cost, s
 
 
+def toml_value(v) -> str:
+    """A parameter value (number, bool, string or nested list) in TOML."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    return repr(float(v)) if isinstance(v, float) else str(v)
+
+
+def scenario_text(params: Params, values: dict, name: str, description: str, header: str = "") -> str:
+    """A scenario file (TOML) of `params` with `values` ({"section.key[i]": number}) applied: every
+    key whose value differs from the base parameter file's, and params' [free] table, with `header`'s
+    lines as comments on top. load_scenario of it gives params.with_values(values)."""
+    from scbw_core.params import PARAMS_FILE, load_params
+    tuned = params.with_values(values).as_dict()
+    base_path = Path(params.source_files[0]).resolve() if params.source_files else PARAMS_FILE.resolve()
+    base = load_params(base_path).as_dict()
+    lines = [f"# {line}".rstrip() for line in header.splitlines()]
+    lines += [f"name = {json.dumps(name)}", f"description = {json.dumps(description)}"]
+    if base_path != PARAMS_FILE.resolve():
+        lines.append(f"base = {json.dumps(str(base_path))}")
+    if params.duration_s is not None:
+        lines.append(f"duration_s = {toml_value(params.duration_s)}")
+    for section, table in tuned.items():
+        changed = {k: v for k, v in table.items() if v != base[section].get(k)}
+        if changed:
+            lines += ["", f"[{section}]"] + [f"{k} = {toml_value(v)}" for k, v in changed.items()]
+    if params.free:
+        lines += ["", "[free]"] + [f"{json.dumps(k)} = [{toml_value(lo)}, {toml_value(hi)}]"
+                                   for k, (lo, hi) in params.free.items()]
+    return "\n".join(lines) + "\n"
+
+
+def write_best(params: Params, best: dict, out: Path) -> None:
+    """The best candidate so far: `out` (JSON: cost, values, summary, generation) and, beside it with
+    .toml, a scenario that runs it (`scbw run OUT.toml`) and can be tuned on."""
+    out.write_text(json.dumps(best, indent=2))
+    gen = best.get("generation")
+    out.with_suffix(".toml").write_text(scenario_text(
+        params, best["values"], f"{params.scenario_name}_best",
+        f"the best of scbw tune on {params.scenario_name}: cost {best['cost']:.2f}"
+        + (f" in generation {gen + 1}" if gen is not None else ""),
+        header=f"Written by scbw tune (scbw_bringup.tune.write_best) beside {out.name}, from the scenario\n"
+               f"{params.source_files[-1] if params.source_files else params.scenario_name}."))
+
+
 def tune(params: Params, duration: float, generations: int, popsize: int, sigma0: float, seed: int,
          target_speed: float, out: Path, workers: int = 2, dt_halving: bool = False,
          start_perturbation: float = 0.0, log=print, **weights) -> dict:
     """CMA-ES over the scenario's [free] parameters (each mapped to [0, 1], log-scaled when its
     range spans a factor of 20 or more); every candidate is evaluate_robust(..., **weights).
-    The best so far is written to `out` after every generation."""
+    The best so far is written to `out` after every generation, and as a scenario beside it
+    (`out` with .toml, write_best)."""
     import cma
 
     names = list(params.free)
@@ -663,7 +712,7 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
             i = int(np.argmin(costs))
             if costs[i] < best["cost"]:
                 best = {"cost": costs[i], "values": cands[i], "summary": results[i][1], "generation": gen}
-                out.write_text(json.dumps(best, indent=2))
+                write_best(params, best, out)
             history.append({"generation": gen, "best": costs[i], "median": float(np.median(costs))})
             s = best.get("summary", {})
             log(f"gen {gen + 1}/{generations}  best {best['cost']:.2f}  this {costs[i]:.2f}  "
@@ -672,7 +721,10 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
             if es.stop():
                 break
     best["history"] = history
-    out.write_text(json.dumps(best, indent=2))
+    if "values" in best:
+        write_best(params, best, out)
+    else:
+        out.write_text(json.dumps(best, indent=2))
     return best
 
 

@@ -38,6 +38,7 @@ def write(tmp_path, text, name="scenario.toml"):
     ("[simulation]\ndt = nan\n", "simulation.dt", "expected a number"),
     ("[muscles]\nact_length = [0.3, 0.3]\n", "muscles.act_length", "expected a list of 9 numbers"),
     ("[reflex]\nW_reflex_rho = 1.0\n", "reflex.W_reflex_rho", "expected a number > pattern_generator.m_PG"),
+    ("bogus_key = 1\n", "bogus_key", "unknown top-level key"),
 ])
 def test_bad_scenario_values_name_file_key_and_expectation(tmp_path, text, key, expected):
     path = write(tmp_path, text)

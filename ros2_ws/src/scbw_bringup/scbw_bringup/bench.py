@@ -18,6 +18,7 @@ from scbw_body.planar_body import PlanarBody
 from scbw_core.params import load_scenario
 
 from .headless import Simulation
+from .run import warm_up
 
 
 def bare_engine_rtf(params, duration: float) -> float:
@@ -64,7 +65,7 @@ def graph_rtf(scenario: str, duration: float) -> tuple[float | None, bool]:
 def bench(duration: float, repeats: int, scenario: str = "normal_walking", graph: bool = True,
           graph_scenario: str | None = None) -> dict:
     params = load_scenario(scenario)
-    headless_rtf(params, 0.1)            # compile and warm up once
+    warm_up(params)                      # compile (or load) the per-step functions once, as a run does
     bare, model, fell = [], [], False
     for _ in range(repeats):
         bare.append(bare_engine_rtf(params, duration))

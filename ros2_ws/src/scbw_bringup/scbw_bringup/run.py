@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+import time
 
 from scbw_body.body_model import end_message
 from scbw_body.kinematics import leg_angles
@@ -41,6 +42,20 @@ def progress_line(t: float, wall: float, sim: Simulation, out=sys.stderr) -> Non
           f"{t / wall:5.1f}x real time", file=out, flush=True)
 
 
+WARM_UP_S = 0.1      # simulated time of the throwaway run that compiles (or loads) the per-step functions
+
+
+def warm_up(params) -> None:
+    """numba compiles the per-step functions at their first call, or loads them from its cache
+    (scbw_core.jit): a throwaway run of WARM_UP_S makes that happen before a run's wall time
+    starts, so the summary's real-time factor is the stepping's (as `scbw bench` measures it)."""
+    sim = Simulation(params, keep_muscles=False)
+    try:
+        sim.run(WARM_UP_S)
+    finally:
+        sim.close()
+
+
 def run_headless(params, duration: float, progress: bool = True, out=None, changes=()) -> dict:
     """A headless run; with `out`, its MCAP recording (the graph's topics, byte for byte).
     `changes`: (t, {"section.key": value, ...}) pairs, in time order: at t (s) the run goes on with
@@ -54,6 +69,11 @@ def run_headless(params, duration: float, progress: bool = True, out=None, chang
         recorder.metadata("scbw", {"scenario": params.scenario_name, "description": params.description,
                                    "source_files": list(params.source_files), "params": params.as_dict(),
                                    **({"changes": listed} if listed else {})})
+    t0 = time.perf_counter()
+    warm_up(params)
+    if progress and time.perf_counter() - t0 > 2.0:
+        print(f"scbw: compiled the model's per-step functions in {time.perf_counter() - t0:.0f} s (once per machine "
+              "and source; not counted in the run's wall time)", file=sys.stderr)
     sim = Simulation(params, keep_muscles=False, recorder=recorder)
     try:
         if progress:

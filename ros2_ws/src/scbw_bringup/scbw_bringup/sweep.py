@@ -58,7 +58,9 @@ def parse_numbers(text: str, what: str, positive: bool = False, origin: str = "s
         try:
             x = float(v)
         except ValueError:
-            raise ParamError(f"{origin}: {what}: '{v.strip()}' is not a number") from None
+            hint = (" (switches and choices are set in a scenario file: sweeps and changes take numbers)"
+                    if v.strip().lower() in ("true", "false") or v.strip().startswith('"') else "")
+            raise ParamError(f"{origin}: {what}: '{v.strip()}' is not a number{hint}") from None
         if not math.isfinite(x) or (positive and x <= 0.0):
             raise ParamError(f"{origin}: {what}: expected finite numbers{' > 0' if positive else ''}, got '{v.strip()}'")
         out.append(x)

@@ -578,8 +578,8 @@ def perturbed_starts(params: Params, delta: float) -> list[Params]:
     r, l = params.initial_state.theta_right, params.initial_state.theta_left
     changes = [{"initial_state.theta_right[2]": float(r[2] + delta)}, {"initial_state.theta_right[2]": float(r[2] - delta)},
                {"initial_state.theta_left[2]": float(l[2] + delta)}]
-    return [params] + [params.with_values(c, origin=f"tuning candidate from a start with a hip angle changed by "
-                                                    f"{delta} rad") for c in changes]
+    return [params] + [params.with_values(c, origin=f"--start-perturbation {delta:g}: the start with a hip angle "
+                                                    f"changed by {delta:g} rad") for c in changes]
 
 
 def evaluate_robust(params: Params, duration: float, target_speed: float, dt_halving: bool,

@@ -169,6 +169,9 @@ def read_toml(path: Path) -> dict[str, Any]:
 def validate_sections(data: Mapping[str, Any], origin: str, require_all: bool) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     for section, table in data.items():
+        if section not in SCHEMA and not isinstance(table, dict):
+            raise ParamError(f"{origin}: unknown top-level key '{section}' (a scenario's are name, description, "
+                             f"base and duration_s; parameters go in their [section]){close_matches(section, SCHEMA)}")
         if section not in SCHEMA:
             raise ParamError(f"{origin}: unknown section [{section}]{close_matches(section, SCHEMA)}")
         if not isinstance(table, dict):

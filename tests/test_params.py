@@ -167,6 +167,7 @@ def test_commands_reject_bad_command_line_values(command, args, fragment):
     (["ground.mu_k=-1"], "ground.mu_k"),
     (["ground.mu_k=0.5", "ground.mu_k=0.6"], "a key is given twice: ground.mu_k"),
     (["ground.mu_k=0.5", "--duration", "0"], "--duration"),
+    (["ground.mu_k=0.5", "--factors", "2"], "--factors set the steps of --free"),
 ])
 def test_sweep_rejects_bad_command_line_values(args, fragment):
     proc = run_cli("sweep", "normal_walking", *args, timeout=120)

@@ -144,6 +144,10 @@ def positive_float(text: str) -> float:
     return v
 
 
+FREE_FACTORS = "0.8,0.9,1.1,1.25"     # sweep --free: the factors a value in x >= 0 is multiplied by
+FREE_OFFSETS = "0.05,0.1"             # sweep --free: the steps -d, +d another value is moved by
+
+
 def output_file(text: str) -> Path:
     p = Path(text)
     parent = p.parent if str(p.parent) else Path(".")
@@ -245,8 +249,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--free", action="store_true",
                     help="also sweep every value of the scenario's [free] table alone (one-at-a-time sensitivity): "
                          "those with a range in x >= 0 times each of --factors, the others by -/+ each of --offsets")
-    sw.add_argument("--factors", default="0.8,0.9,1.1,1.25", help="with --free (default 0.8,0.9,1.1,1.25)")
-    sw.add_argument("--offsets", default="0.05,0.1", help="with --free (default 0.05,0.1)")
+    sw.add_argument("--factors", help=f"with --free (default {FREE_FACTORS})")
+    sw.add_argument("--offsets", help=f"with --free (default {FREE_OFFSETS})")
     sw.add_argument("--random", type=positive_int, metavar="N",
                     help="instead: N draws, each moving every value of the [free] table at once by a normal draw of "
                          "--sigma in scbw tune's coordinates, clipped to its range (a neighbourhood, not one axis at "
@@ -452,8 +456,11 @@ def cmd_sweep(args) -> int:
                          "all [free] values (4^30 runs for the default's table): use one or the other")
     if args.free_table is not None and not (args.free or args.random is not None):
         raise ParamError("sweep: --free-table gives the table that --free or --random moves; give one of them")
-    factors = parse_numbers(args.factors, "--factors", positive=True)
-    offsets = parse_numbers(args.offsets, "--offsets", positive=True)
+    given = [f"--{n}" for n in ("factors", "offsets") if getattr(args, n) is not None]
+    if given and not args.free:
+        raise ParamError(f"sweep: {' and '.join(given)} set the steps of --free; give --free with them")
+    factors = parse_numbers(args.factors or FREE_FACTORS, "--factors", positive=True)
+    offsets = parse_numbers(args.offsets or FREE_OFFSETS, "--offsets", positive=True)
     params = load_scenario(args.scenario)
     if args.free_table is not None:
         table = load_scenario(args.free_table).free

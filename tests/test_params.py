@@ -150,6 +150,11 @@ def test_cli_unknown_scenario():
     ("run", ["--headless", "--change", "1", "vestibulospinal.output_scale"], "expected KEY=V, one number"),
     ("run", ["--headless", "--change", "1", "vestibulospinal.output_scale=0", "--change", "1",
              "vestibulospinal.output_scale=1"], "'vestibulospinal.output_scale' is changed twice at 1 s"),
+    ("run", ["--headless", "--pulse", "punch@3"], "with PRESET one of kick, step_over"),
+    ("run", ["--headless", "--pulse", "kick"], "T a time in seconds"),
+    ("run", ["--pulse", "kick@3"], "--pulse needs --headless"),
+    ("run", ["--headless", "--pulse", "kick@3", "--change", "3.5", "vestibulospinal.output_scale=0"],
+     "may come while the pulse is on its way"),
     ("tune", ["--popsize", "1"], "--popsize: expected a whole number >= 2"),
     ("tune", ["--sigma", "5"], "--sigma: expected a number in (0, 1]"),
 ])

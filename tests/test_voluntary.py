@@ -74,3 +74,37 @@ def test_scbw_pulse_refuses_bad_command_lines_before_any_node_starts(args, fragm
     parsed = build_parser().parse_args(["pulse", *args])
     with pytest.raises(PulseArgumentError, match=fragment):
         check_cli_values(parsed)
+
+
+def test_a_headless_preset_starts_at_the_swing_onset_and_the_walk_absorbs_it(tmp_path):
+    """`scbw run --headless --pulse kick@T`: the kick's cortical pulse u_p is on from the right leg's
+    first swing onset after T (u_PG,3 switching on) for the preset's 0.15 s, the right hip flexes
+    further than in the stride without it, and the walk does not fall and comes back to its limit
+    cycle (Section 3.2: the superposed pulse leaves the walk intact)."""
+    from scbw_bringup.pulse import PRESETS
+    from scbw_bringup.reading import read_messages, windows
+    from scbw_bringup.run import run_headless
+    from scbw_body.kinematics import leg_angles
+    from scbw_core import messages as M
+    params = load_scenario("normal_walking")
+    dt, t_kick, seconds = params.simulation.dt, 8.0, 20.0
+    out = tmp_path / "kick.mcap"
+    s = run_headless(params, seconds, progress=False, out=out, pulses=[(t_kick, "kick")])
+    (placed,) = s["pulses"]
+    assert placed["preset"] == "kick" and placed["from_t_s"] == t_kick
+    assert not s["fell"] and s["limit_cycle_rms_deg"] < 2.0
+    messages = read_messages(out)[0]
+    spinal = np.concatenate([w["samples"] for w in windows(messages, "/scbw/spinal_state")])
+    on = np.flatnonzero(spinal["right"]["voluntary"] != 0)
+    k0 = int(np.ceil(placed["onset_s"] / dt - 1e-9))
+    assert on[0] == k0 and len(on) == int(round(PRESETS["kick"]["duration"] / dt))
+    assert spinal["right"]["u3"][k0 - 1] == 0 and spinal["right"]["u3"][k0] > 0
+    assert k0 * dt - t_kick < 1.0 / params.pattern_generator.f_PG
+    plain = run_headless(params, t_kick + 2.0, progress=False, out=tmp_path / "plain.mcap")
+    assert not plain["fell"]
+    hips = []
+    for path in (out, tmp_path / "plain.mcap"):
+        body = np.concatenate([w["samples"] for w in windows(read_messages(path)[0], "/scbw/body_state")])
+        theta = leg_angles(M.body_arrays(body)["q"])
+        hips.append(np.degrees(theta[k0:k0 + int(round(0.8 / dt)), 0, 2]).max())
+    assert hips[0] > hips[1] + 10.0, hips             # the kick swings the right thigh further forwards

@@ -174,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--change", nargs=2, action="append", metavar=("T", "KEY=V"), default=[],
                      help="with --headless: from T s on, the run goes on with this value (e.g. --change 5 "
                           "cerebrocerebellum.output_scale=4); repeat for more values or times")
+    run.add_argument("--pulse", action="append", metavar="PRESET@T", default=[],
+                     help="with --headless: the preset's voluntary pulse (kick or step_over, as scbw pulse --preset) at "
+                          "the right leg's first swing onset from T s on; repeat for more")
 
     bench = sub.add_parser("bench", help="real-time factors: headless model and bare engine loop")
     bench.add_argument("--json", type=output_file, help="write the figures as JSON to this file")
@@ -333,18 +336,47 @@ def run_changes(args, params, duration: float, origin: str = "run: --change") ->
     return changes
 
 
+def run_pulses(args, params, duration: float, changes, origin: str = "run: --pulse") -> list[tuple[float, str]]:
+    """`scbw run --headless --pulse PRESET@T` (args.pulse) as [(T, preset)]; a ParamError names what is
+    wrong: an unknown preset, a time outside the run, or a change (--change) that would come while the
+    pulse may be on its way (from T to a cycle, the pulse and the longest T_sp later), which the run's
+    state cannot carry over (SpinalCord.take_state)."""
+    from .pulse import PRESETS
+    out = []
+    reach = 1.0 / params.pattern_generator.f_PG + float(params.delays.T_sp.max())
+    for spec in args.pulse:
+        preset, sep, t_text = spec.partition("@")
+        if preset not in PRESETS:
+            raise ParamError(f"{origin}: '{spec}': expected PRESET@T with PRESET one of {', '.join(PRESETS)}")
+        try:
+            t = float(t_text) if sep else math.nan
+        except ValueError:
+            t = math.nan
+        if not (math.isfinite(t) and 0.0 <= t < duration):
+            raise ParamError(f"{origin}: '{spec}': expected PRESET@T with T a time in seconds from 0 to the run's "
+                             f"{duration:g} s")
+        near = [tc for tc, _ in changes if t <= tc <= t + reach + PRESETS[preset]["duration"]]
+        if near:
+            raise ParamError(f"{origin}: '{spec}': the change at {near[0]:g} s may come while the pulse is on its way "
+                             f"(up to {reach + PRESETS[preset]['duration']:.2f} s after {t:g} s); move one of them")
+        out.append((t, preset))
+    return out
+
+
 def cmd_run(args) -> int:
     params = load_scenario(args.scenario)
     duration = args.duration or params.duration_s or 30.0
     code = 0
-    if args.change and not args.headless:
-        print("scbw run: error: --change needs --headless (the graph's nodes load their parameters once)",
-              file=sys.stderr)
-        return EXIT_BAD_INPUT
+    for flag, given, how in (("--change", args.change, "the graph's nodes load their parameters once"),
+                             ("--pulse", args.pulse, "in the graph, send one with scbw pulse")):
+        if given and not args.headless:
+            print(f"scbw run: error: {flag} needs --headless ({how})", file=sys.stderr)
+            return EXIT_BAD_INPUT
     if args.headless:
         from .run import run_headless
         changes = run_changes(args, params, duration)
-        summary = run_headless(params, duration, progress=not args.quiet, out=args.out, changes=changes)
+        pulses = run_pulses(args, params, duration, changes)
+        summary = run_headless(params, duration, progress=not args.quiet, out=args.out, changes=changes, pulses=pulses)
     else:
         import datetime
         from .graph import run_graph

@@ -56,19 +56,39 @@ def warm_up(params) -> None:
         sim.close()
 
 
-def run_headless(params, duration: float, progress: bool = True, out=None, changes=()) -> dict:
+def add_preset_pulse(sim: Simulation, preset: str) -> dict:
+    """A voluntary pulse preset (scbw_bringup.pulse.PRESETS: Sections 3.2.1-3.2.2, choice C23) into
+    a headless run, at the right leg's first swing onset (u_PG,3 on) from the run's present time on,
+    as the spinal node places `scbw pulse --preset` in the graph. Returns what the summary lists."""
+    from scbw_spinal.pulse_message import SWING_PULSE
+    from scbw_spinal.voluntary import VoluntaryPulse
+    from .pulse import PRESETS
+    p = PRESETS[preset]
+    onset = sim.spinal.pg.next_onset_time(SWING_PULSE, 0, sim.t)
+    sim.spinal.add_pulse(VoluntaryPulse(onset=onset, duration=p["duration"], amplitude=sim.params.pattern_generator.m_PG,
+                                        W_V=p["W_V"], theta_th=p["theta_th"]))
+    return {"preset": preset, "from_t_s": sim.t, "onset_s": onset, "duration_s": p["duration"]}
+
+
+def run_headless(params, duration: float, progress: bool = True, out=None, changes=(), pulses=()) -> dict:
     """A headless run; with `out`, its MCAP recording (the graph's topics, byte for byte).
     `changes`: (t, {"section.key": value, ...}) pairs, in time order: at t (s) the run goes on with
-    those values (Simulation.changed); the summary and the recording's metadata list them."""
+    those values (Simulation.changed); `pulses`: (t, preset) pairs: from t (s) on, the preset's
+    voluntary pulse at the right leg's next swing onset (add_preset_pulse). The summary and the
+    recording's metadata list both."""
     changes = [(float(t), dict(values)) for t, values in changes]
     listed = [{"t_s": t, "values": values} for t, values in changes]
+    events = sorted([(t, 0, "change", values) for t, values in changes]
+                    + [(float(t), 1, "pulse", preset) for t, preset in pulses], key=lambda e: (e[0], e[1]))
+    placed = []
     recorder = None
     if out is not None:
         from scbw_core.recording import McapRecorder
         recorder = McapRecorder(out, library="scbw headless")
         recorder.metadata("scbw", {"scenario": params.scenario_name, "description": params.description,
                                    "source_files": list(params.source_files), "params": params.as_dict(),
-                                   **({"changes": listed} if listed else {})})
+                                   **({"changes": listed} if listed else {}),
+                                   **({"pulses": [{"t_s": float(t), "preset": p} for t, p in pulses]} if pulses else {})})
     t0 = time.perf_counter()
     warm_up(params)
     if progress and time.perf_counter() - t0 > 2.0:
@@ -81,14 +101,20 @@ def run_headless(params, duration: float, progress: bool = True, out=None, chang
         sim.final_step = int(round(duration / sim.dt))
         shown = progress_line if progress else None
         wall = 0.0
-        for t, values in changes:
+        for t, _, kind, what in events:
             sim.run(t - sim.t, progress=shown)
             wall += sim.wall_time
             if sim.fell:
                 break
-            sim = sim.changed(values, origin=f"the change at t = {t:g} s")
+            if kind == "pulse":
+                placed.append(add_preset_pulse(sim, what))
+                if progress:
+                    print(f"scbw: t = {sim.t:.3f} s: {what} pulse at {placed[-1]['onset_s']:.4f} s (the right leg's "
+                          f"swing onset)", file=sys.stderr)
+                continue
+            sim = sim.changed(what, origin=f"the change at t = {t:g} s")
             if progress:
-                print(f"scbw: t = {sim.t:.3f} s: " + ", ".join(f"{k} = {v:g}" for k, v in values.items()),
+                print(f"scbw: t = {sim.t:.3f} s: " + ", ".join(f"{k} = {v:g}" for k, v in what.items()),
                       file=sys.stderr)
         if not sim.fell:
             sim.run(duration - sim.t, progress=shown)
@@ -97,6 +123,8 @@ def run_headless(params, duration: float, progress: bool = True, out=None, chang
         s = summary_of(sim)
         if listed:
             s["changes"] = listed
+        if pulses:
+            s["pulses"] = placed
         if progress and s["fell"]:
             print(f"scbw: the body fell at t = {s['fall_time_s']:.3f} s (trunk COM below "
                   f"{params.simulation.fall_height} m); run ended", file=sys.stderr)

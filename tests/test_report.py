@@ -228,7 +228,8 @@ def test_a_truncated_recording_still_reports_what_it_holds(tmp_path, params):
     assert 2.0 < m["duration_s"] < 8.0
     # replay finds the channels' types in the records the cut file holds (it has no summary)
     from scbw_bringup.reading import channel_types
-    assert channel_types(cut)["/scbw/body_state"] == channel_types(path)["/scbw/body_state"] == "scbw_msgs/msg/BodyState"
+    assert channel_types(cut)["/scbw/body_state"] == channel_types(path)["/scbw/body_state"]
+    assert channel_types(cut)["/scbw/body_state"][0] == "scbw_msgs/msg/BodyState"
 
 
 def test_a_damaged_recording_reports_what_it_holds_before_the_damage(tmp_path, params):
@@ -307,3 +308,30 @@ def test_the_knee_torque_budget_reads_the_muscles_spring_and_the_strut():
     assert off_line(0.0) < 1e-12                                     # straight: the knee is on the line
     lever = off_line(eps) / eps                                      # m per rad of flexion, near straight
     assert b["load_stiffness_Nm_per_rad"][0] == pytest.approx(np.hypot(100.0, 800.0) * lever, rel=1e-4)
+
+
+def test_replay_leaves_out_a_topic_recorded_with_another_definition_of_its_type(tmp_path, monkeypatch, capsys):
+    """Bytes of an older scbw_msgs definition would be sent under today's type and decoded wrongly:
+    replay leaves such a topic out and says so (a comment edited since does not count)."""
+    import scbw_core.recording as R
+    from scbw_bringup.reading import RecordingError
+    from scbw_bringup.replay import replay
+    now = R.msg_definition("scbw_msgs/msg/VoluntaryPulse")
+    assert "uint8 onset_mode" in now
+    for text, left_out in ((now.replace("uint8 onset_mode\n", ""), True),
+                           (now.replace("# free text, echoed in the status", "# a comment since edited"), False)):
+        path = tmp_path / f"pulse-{left_out}.mcap"
+        with monkeypatch.context() as m:
+            m.setattr(R, "msg_definition", lambda t, text=text: text)
+            rec = McapRecorder(path)
+            rec.channel("/scbw/voluntary_pulse", "scbw_msgs/msg/VoluntaryPulse")
+        rec.write("/scbw/voluntary_pulse", bytes(64), 1000)
+        rec.close()
+        if left_out:
+            with pytest.raises(RecordingError, match="no messages left to replay"):
+                replay(path, rate=100.0, progress=False)
+            assert "recorded with another definition of scbw_msgs/msg/VoluntaryPulse" in capsys.readouterr().err
+        else:
+            from scbw_bringup.reading import channel_types
+            from scbw_bringup.replay import _fields
+            assert _fields(channel_types(path)["/scbw/voluntary_pulse"][1]) == _fields(now)

@@ -677,3 +677,20 @@ def test_the_best_candidates_scenario_loads_as_the_candidate(tmp_path):
     assert loaded.muscles.slack_viscosity is False                      # a key the scenario sets, kept
     assert dict(loaded.free) == dict(params.free) and loaded.duration_s == params.duration_s
     assert loaded.scenario_name == "tune_normal_walking_95_best" and "generation 7" in loaded.description
+    text = out.with_suffix(".toml").read_text()
+    assert "foot_placement_gain = 0.0" in text         # set by the scenario, equal to the base file's: kept
+    from scbw_bringup.tune import scenario_text
+    odd = tmp_path / "odd.toml"
+    odd.write_text(scenario_text(params, values, "odd", "a fit \U0001F600 \"quoted\" \\ back"))
+    assert load_scenario(str(odd)).description == "a fit \U0001F600 \"quoted\" \\ back"
+
+
+def test_tune_refuses_an_out_whose_scenario_would_overwrite_one_it_did_not_write(tmp_path):
+    scenario = tmp_path / "tune_small.toml"
+    scenario.write_text('name = "tune_small"\n[free]\n"cerebrocerebellum.output_scale" = [1.0, 100.0]\n')
+    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "tune_small.json"), "--generations", "1", cwd=ROOT)
+    assert r.returncode == 2 and "the scenario being tuned" in r.stderr and "Traceback" not in r.stderr
+    (tmp_path / "mine.toml").write_text("# my notes\n")
+    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "mine.json"), "--generations", "1", cwd=ROOT)
+    assert r.returncode == 2 and "which scbw tune did not write" in r.stderr
+    assert (tmp_path / "mine.toml").read_text() == "# my notes\n" and not (tmp_path / "mine.json").exists()

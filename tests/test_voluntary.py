@@ -56,6 +56,20 @@ def test_a_pulse_that_cannot_be_applied_as_sent_is_refused(cord, msg, fragment):
         from_message(msg, 7.25, cord)
 
 
+def test_no_swing_onset_is_promised_when_the_phase_restarts_at_touch_down(tmp_path):
+    """Addition A2: a touch-down before the next swing onset would move it, so neither the spinal node
+    nor `scbw run --headless --pulse` places a preset at it."""
+    from conftest import ROOT, run_cli
+    a2 = load_scenario("normal_walking").with_values({"pattern_generator.reset_on_contact": True})
+    with pytest.raises(PulseError, match="addition A2"):
+        from_message(message(onset_mode=ONSET_NEXT_SWING_RIGHT), 1.0, SpinalCord(a2, np.zeros((2, 3))))
+    path = tmp_path / "a2.toml"
+    path.write_text((ROOT / "scenarios" / "normal_walking.toml").read_text()
+                    .replace("[pattern_generator]", "[pattern_generator]\nreset_on_contact = true", 1))
+    r = run_cli("run", path, "--headless", "--duration", "5", "--pulse", "kick@1")
+    assert r.returncode == 2 and "addition A2" in r.stderr and "Traceback" not in r.stderr and r.stdout == ""
+
+
 def test_a_swing_onset_needs_a_running_cord():
     with pytest.raises(PulseError, match="not started"):
         from_message(message(onset_mode=ONSET_NEXT_SWING_RIGHT), 0.0, None)

@@ -341,9 +341,18 @@ def run_pulses(args, params, duration: float, changes, origin: str = "run: --pul
     wrong: an unknown preset, a time outside the run, or a change (--change) that would come while the
     pulse may be on its way (from T to a cycle, the pulse and the longest T_sp later), which the run's
     state cannot carry over (SpinalCord.take_state)."""
+    from scbw_core.delay_line import window_steps
     from .pulse import PRESETS
+    if args.pulse and params.pattern_generator.reset_on_contact:
+        raise ParamError(f"{origin}: the scenario's pattern generator restarts its phase at touch-down (addition A2), "
+                         "so a preset's swing onset is not known ahead")
+    if args.pulse and any(k.startswith("pattern_generator.") for _, values in changes for k in values):
+        raise ParamError(f"{origin}: not with a --change of the pattern generator (it moves the swing onsets)")
     out = []
-    reach = 1.0 / params.pattern_generator.f_PG + float(params.delays.T_sp.max())
+    # from T, the onset comes within a cycle; the pulse then lasts its duration and travels T_sp down,
+    # and the spinal cord lets it go at the next window's start
+    reach = (1.0 / params.pattern_generator.f_PG + float(params.delays.T_sp.max())
+             + window_steps(params) * params.simulation.dt)
     for spec in args.pulse:
         preset, sep, t_text = spec.partition("@")
         if preset not in PRESETS:
@@ -352,9 +361,10 @@ def run_pulses(args, params, duration: float, changes, origin: str = "run: --pul
             t = float(t_text) if sep else math.nan
         except ValueError:
             t = math.nan
-        if not (math.isfinite(t) and 0.0 <= t < duration):
-            raise ParamError(f"{origin}: '{spec}': expected PRESET@T with T a time in seconds from 0 to the run's "
-                             f"{duration:g} s")
+        latest = duration - 1.0 / params.pattern_generator.f_PG - PRESETS[preset]["duration"]
+        if not (math.isfinite(t) and 0.0 <= t <= latest):
+            raise ParamError(f"{origin}: '{spec}': expected PRESET@T with T a time in seconds from 0 to {latest:.2f} "
+                             f"(so that the pulse, within a cycle of T, ends inside the run's {duration:g} s)")
         near = [tc for tc, _ in changes if t <= tc <= t + reach + PRESETS[preset]["duration"]]
         if near:
             raise ParamError(f"{origin}: '{spec}': the change at {near[0]:g} s may come while the pulse is on its way "
@@ -456,10 +466,14 @@ def cmd_tune(args) -> int:
         raise ParamError(f"--timing-weight: {args.scenario} turns on the phase reset (pattern_generator."
                          "reset_on_contact, addition A2); the timing term measures strikes against the "
                          "free-running pattern generator and means nothing then")
-    from .tune import tune
+    from .tune import best_scenario_path, tune
     if args.out.suffix == ".toml":
         raise ParamError(f"--out {args.out}: give a .json name; the best candidate's scenario is written beside it "
                          "with .toml")
+    try:
+        best_scenario_path(params, args.out)
+    except ValueError as exc:
+        raise ParamError(str(exc)) from None
     names = (flag[2:].replace("-", "_") for flag, _, _ in TUNE_TERM_WEIGHTS)    # --knee-weight -> knee_weight
     weights = {name: getattr(args, name) for name in names}
     best = tune(params, args.duration, args.generations, args.popsize, args.sigma, args.seed,

@@ -36,7 +36,7 @@ class PulseArgumentError(ValueError):
     pass
 
 
-def numbers(text: str, n: int, what: str) -> list[float]:
+def numbers(text: str, n: int, what: str, finite: bool = True) -> list[float]:
     parts = [p for p in text.replace(" ", "").split(",") if p]
     if len(parts) != n:
         raise PulseArgumentError(f"{what}: expected {n} comma-separated numbers, got {len(parts)} ('{text}')")
@@ -44,9 +44,18 @@ def numbers(text: str, n: int, what: str) -> list[float]:
         vals = [float(p) for p in parts]
     except ValueError:
         raise PulseArgumentError(f"{what}: expected numbers, got '{text}'") from None
-    if not all(math.isfinite(v) for v in vals):
+    if finite and not all(math.isfinite(v) for v in vals):
         raise PulseArgumentError(f"{what}: expected finite numbers, got '{text}'")
     return vals
+
+
+def preset_pulse(preset: str, params, duration: float | None = None, amplitude: float | None = None) -> dict:
+    """A preset's W_V, theta_th, duration (s) and amplitude (default m_PG; choice C23), as
+    VoluntaryPulse's fields: for `scbw pulse --preset` and `scbw run --headless --pulse` alike."""
+    p = PRESETS[preset]
+    return {"W_V": p["W_V"], "theta_th": p["theta_th"],
+            "duration": p["duration"] if duration is None else duration,
+            "amplitude": params.pattern_generator.m_PG if amplitude is None else amplitude}
 
 
 def build(args, params):
@@ -55,16 +64,15 @@ def build(args, params):
     from scbw_spinal.pulse_message import ONSET_AT_TIME, ONSET_NEXT_SWING_RIGHT
     mode = ONSET_AT_TIME
     if args.preset:
-        p = PRESETS[args.preset]
-        W_V, theta_th = p["W_V"], p["theta_th"]
-        duration = args.duration if args.duration is not None else p["duration"]
-        amplitude = args.amplitude if args.amplitude is not None else params.pattern_generator.m_PG
+        p = preset_pulse(args.preset, params, args.duration, args.amplitude)
+        W_V, theta_th, duration, amplitude = p["W_V"], p["theta_th"], p["duration"], p["amplitude"]
         onset = args.at if args.at is not None else -1.0
         if args.at is None:
             mode = ONSET_NEXT_SWING_RIGHT
     else:                                   # check_cli_values has vetted the custom pulse's arguments
-        W_V = {args.leg: numbers(args.weights, 9, "--weights")}
-        theta_th = {args.leg: numbers(args.threshold, 3, "--threshold")} if args.threshold else {}
+        fin = not args.allow_malformed
+        W_V = {args.leg: numbers(args.weights, 9, "--weights", fin)}
+        theta_th = {args.leg: numbers(args.threshold, 3, "--threshold", fin)} if args.threshold else {}
         duration = args.duration
         amplitude = args.amplitude if args.amplitude is not None else params.pattern_generator.m_PG
         onset = args.at if args.at is not None else -1.0
@@ -135,8 +143,9 @@ def send(args, params) -> int:
 
 def check_cli_values(args) -> None:
     """Every check of the command line, before any ROS node starts; raises PulseArgumentError.
-    With --allow-malformed, NaN and non-positive values pass (for the spinal node to refuse);
-    a leg or a list the message cannot carry never does."""
+    With --allow-malformed, NaN, infinite and non-positive values pass (for the spinal node to
+    refuse; a negative --at then means the node's next window, as the message defines it); a leg
+    or a list the message cannot carry never does."""
     if not args.preset and (args.leg is None or args.weights is None or args.duration is None):
         raise PulseArgumentError("give --preset kick|step_over, or --leg, --weights and --duration")
     if args.preset:
@@ -147,9 +156,9 @@ def check_cli_values(args) -> None:
     if args.leg is not None and args.leg not in ("right", "left"):
         raise PulseArgumentError(f"--leg: expected 'right' or 'left', got '{args.leg}'")
     if args.weights is not None:
-        numbers(args.weights, 9, "--weights")
+        numbers(args.weights, 9, "--weights", not args.allow_malformed)
     if args.threshold is not None:
-        numbers(args.threshold, 3, "--threshold")
+        numbers(args.threshold, 3, "--threshold", not args.allow_malformed)
     for name in ("duration", "amplitude", "at"):
         v = getattr(args, name)
         if v is not None and not math.isfinite(v) and not args.allow_malformed:

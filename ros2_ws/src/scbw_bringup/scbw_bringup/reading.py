@@ -60,9 +60,9 @@ def read_messages(path: str | Path, topics=None):
     return out, truncated, metadata
 
 
-def channel_types(path: str | Path) -> dict[str, str]:
-    """{topic: message type name} of a recording's channels, from its summary or, in a file cut
-    short or damaged, from the schema and channel records it holds."""
+def channel_types(path: str | Path) -> dict[str, tuple[str, str]]:
+    """{topic: (message type name, its recorded definition)} of a recording's channels, from its
+    summary or, in a file cut short or damaged, from the schema and channel records it holds."""
     from mcap.reader import make_reader
     from mcap.records import Channel, Schema
     from mcap.stream_reader import StreamReader
@@ -72,7 +72,8 @@ def channel_types(path: str | Path) -> dict[str, str]:
         with open(path, "rb") as fh:
             summary = make_reader(fh).get_summary()
         if summary is not None:
-            return {ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()}
+            return {ch.topic: (summary.schemas[ch.schema_id].name, summary.schemas[ch.schema_id].data.decode())
+                    for ch in summary.channels.values()}
     except Exception:                # no usable summary: read the records that are there
         pass
     schemas, types = {}, {}
@@ -80,7 +81,7 @@ def channel_types(path: str | Path) -> dict[str, str]:
         try:
             for rec in StreamReader(fh, skip_magic=False).records:
                 if isinstance(rec, Schema):
-                    schemas[rec.id] = rec.name
+                    schemas[rec.id] = (rec.name, rec.data.decode())
                 elif isinstance(rec, Channel) and rec.schema_id in schemas:
                     types[rec.topic] = schemas[rec.schema_id]
         except Exception:

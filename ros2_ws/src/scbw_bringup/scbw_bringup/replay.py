@@ -19,6 +19,22 @@ SPIN_BEFORE_DUE_S = 0.002
 SLEEP_CHUNK_S = 0.01           # longest single sleep while waiting: keeps progress and Ctrl-C timely
 
 
+def _fields(definition: str | None) -> list[str] | None:
+    """A message definition's fields and constants, without comments or blank lines: what decides
+    the bytes (a comment edited since the recording does not)."""
+    if definition is None:
+        return None
+    lines = (line.split("#", 1)[0].split() for line in definition.splitlines())
+    return [" ".join(words) for words in lines if words]
+
+
+def _definition_now(msg_definition, type_name: str) -> list[str] | None:
+    try:
+        return _fields(msg_definition(type_name))
+    except Exception:                # a type this installation does not have
+        return None
+
+
 def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for_subscribers: bool = False,
            discovery_s: float = 2.0, wait_limit_s: float = 20.0) -> int:
     """Publish every message at its recorded time / rate. Waits discovery_s for subscribers to
@@ -33,7 +49,18 @@ def replay(path, rate: float = 1.0, topics=None, progress: bool = True, wait_for
     if truncated:
         print(f"scbw replay: {path} is cut short or damaged; replaying the {len(messages)} messages it holds",
               file=sys.stderr)
-    types = channel_types(path)
+    from scbw_core.recording import msg_definition
+    recorded = channel_types(path)
+    types = {t: name for t, (name, _) in recorded.items()}
+    # a topic recorded with another definition of its type (an older scbw_msgs) would be sent as bytes
+    # today's subscribers decode wrongly: leave it out, and say so
+    changed = sorted(t for t, (name, text) in recorded.items() if _definition_now(msg_definition, name) != _fields(text))
+    if changed:
+        print(f"scbw replay: not replaying {', '.join(changed)}: recorded with another definition of "
+              f"{', '.join(sorted({types[t] for t in changed}))} than this scbw_msgs", file=sys.stderr)
+        messages = [m for m in messages if m[0] not in changed]
+        if not messages:
+            raise RecordingError(f"{path}: no messages left to replay")
     missing = sorted({t for t, _, _ in messages} - set(types))
     if missing:
         raise RecordingError(f"{path}: no channel information for {', '.join(missing)} (a truncated file)")

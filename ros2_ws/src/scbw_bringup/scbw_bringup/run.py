@@ -62,11 +62,10 @@ def add_preset_pulse(sim: Simulation, preset: str) -> dict:
     as the spinal node places `scbw pulse --preset` in the graph. Returns what the summary lists."""
     from scbw_spinal.pulse_message import SWING_PULSE
     from scbw_spinal.voluntary import VoluntaryPulse
-    from .pulse import PRESETS
-    p = PRESETS[preset]
+    from .pulse import preset_pulse
+    p = preset_pulse(preset, sim.params)
     onset = sim.spinal.pg.next_onset_time(SWING_PULSE, 0, sim.t)
-    sim.spinal.add_pulse(VoluntaryPulse(onset=onset, duration=p["duration"], amplitude=sim.params.pattern_generator.m_PG,
-                                        W_V=p["W_V"], theta_th=p["theta_th"]))
+    sim.spinal.add_pulse(VoluntaryPulse(onset=onset, **p))
     return {"preset": preset, "from_t_s": sim.t, "onset_s": onset, "duration_s": p["duration"]}
 
 
@@ -81,6 +80,11 @@ def run_headless(params, duration: float, progress: bool = True, out=None, chang
     events = sorted([(t, 0, "change", values) for t, values in changes]
                     + [(float(t), 1, "pulse", preset) for t, preset in pulses], key=lambda e: (e[0], e[1]))
     placed = []
+    t0 = time.perf_counter()
+    warm_up(params)                         # before the recording opens: nothing to clean up
+    if progress and time.perf_counter() - t0 > 2.0:
+        print(f"scbw: compiled the model's per-step functions in {time.perf_counter() - t0:.0f} s (once per machine "
+              "and source; not counted in the run's wall time)", file=sys.stderr)
     recorder = None
     if out is not None:
         from scbw_core.recording import McapRecorder
@@ -89,11 +93,6 @@ def run_headless(params, duration: float, progress: bool = True, out=None, chang
                                    "source_files": list(params.source_files), "params": params.as_dict(),
                                    **({"changes": listed} if listed else {}),
                                    **({"pulses": [{"t_s": float(t), "preset": p} for t, p in pulses]} if pulses else {})})
-    t0 = time.perf_counter()
-    warm_up(params)
-    if progress and time.perf_counter() - t0 > 2.0:
-        print(f"scbw: compiled the model's per-step functions in {time.perf_counter() - t0:.0f} s (once per machine "
-              "and source; not counted in the run's wall time)", file=sys.stderr)
     sim = Simulation(params, keep_muscles=False, recorder=recorder)
     try:
         if progress:
@@ -112,6 +111,9 @@ def run_headless(params, duration: float, progress: bool = True, out=None, chang
                     print(f"scbw: t = {sim.t:.3f} s: {what} pulse at {placed[-1]['onset_s']:.4f} s (the right leg's "
                           f"swing onset)", file=sys.stderr)
                 continue
+            if sim.spinal.voluntary_pending:            # cli.run_pulses keeps changes clear of pulses
+                from scbw_core.params import ParamError
+                raise ParamError(f"the change at t = {t:g} s comes while a voluntary pulse is on its way; move one")
             sim = sim.changed(what, origin=f"the change at t = {t:g} s")
             if progress:
                 print(f"scbw: t = {sim.t:.3f} s: " + ", ".join(f"{k} = {v:g}" for k, v in what.items()),

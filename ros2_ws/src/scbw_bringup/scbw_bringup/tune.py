@@ -640,7 +640,7 @@ def toml_value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return json.dumps(v)
+        return json.dumps(v, ensure_ascii=False)          # TOML's basic string; no surrogate-pair escapes
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
     return repr(float(v)) if isinstance(v, float) else str(v)
@@ -648,26 +648,50 @@ def toml_value(v) -> str:
 
 def scenario_text(params: Params, values: dict, name: str, description: str, header: str = "") -> str:
     """A scenario file (TOML) of `params` with `values` ({"section.key[i]": number}) applied: every
-    key whose value differs from the base parameter file's, and params' [free] table, with `header`'s
-    lines as comments on top. load_scenario of it gives params.with_values(values)."""
-    from scbw_core.params import PARAMS_FILE, load_params
+    key the scenario file sets or whose value differs from the base parameter file's, and params'
+    [free] table, with `header`'s lines as comments on top. load_scenario of it gives
+    params.with_values(values), and keeps giving the scenario's own keys if the base file changes."""
+    from scbw_core.params import PARAMS_FILE, ParamError, load_params, read_toml
     tuned = params.with_values(values).as_dict()
+    pinned: set = set()
+    if len(params.source_files) > 1:
+        try:
+            pinned = {(sec, k) for sec, table in read_toml(Path(params.source_files[-1])).items()
+                      if isinstance(table, dict) and sec != "free" for k in table}
+        except ParamError:           # the scenario file has gone since it was loaded: its values are all here
+            pass
     base_path = Path(params.source_files[0]).resolve() if params.source_files else PARAMS_FILE.resolve()
     base = load_params(base_path).as_dict()
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
-    lines += [f"name = {json.dumps(name)}", f"description = {json.dumps(description)}"]
+    lines += [f"name = {toml_value(name)}", f"description = {toml_value(description)}"]
     if base_path != PARAMS_FILE.resolve():
-        lines.append(f"base = {json.dumps(str(base_path))}")
+        lines.append(f"base = {toml_value(str(base_path))}")
     if params.duration_s is not None:
         lines.append(f"duration_s = {toml_value(params.duration_s)}")
     for section, table in tuned.items():
-        changed = {k: v for k, v in table.items() if v != base[section].get(k)}
+        changed = {k: v for k, v in table.items() if v != base[section].get(k) or (section, k) in pinned}
         if changed:
             lines += ["", f"[{section}]"] + [f"{k} = {toml_value(v)}" for k, v in changed.items()]
     if params.free:
-        lines += ["", "[free]"] + [f"{json.dumps(k)} = [{toml_value(lo)}, {toml_value(hi)}]"
+        lines += ["", "[free]"] + [f"{toml_value(k)} = [{toml_value(lo)}, {toml_value(hi)}]"
                                    for k, (lo, hi) in params.free.items()]
     return "\n".join(lines) + "\n"
+
+
+WRITTEN_BY = "Written by scbw tune (scbw_bringup.tune.write_best)"     # the first line of the scenario it writes
+
+
+def best_scenario_path(params: Params, out: Path) -> Path:
+    """Where write_best puts the scenario of the best candidate: `out` with .toml. Raises ValueError
+    when that would overwrite the tuned scenario or a file scbw tune did not write."""
+    path = out.with_suffix(".toml")
+    if path.resolve() in {Path(f).resolve() for f in params.source_files}:
+        raise ValueError(f"--out {out}: the best candidate's scenario would go to {path}, the scenario being "
+                         "tuned; give another --out")
+    if path.exists() and not path.read_text(errors="replace").startswith(f"# {WRITTEN_BY}"):
+        raise ValueError(f"--out {out}: the best candidate's scenario would overwrite {path}, which scbw tune did "
+                         "not write; give another --out")
+    return path
 
 
 def write_best(params: Params, best: dict, out: Path) -> None:
@@ -675,11 +699,11 @@ def write_best(params: Params, best: dict, out: Path) -> None:
     .toml, a scenario that runs it (`scbw run OUT.toml`) and can be tuned on."""
     out.write_text(json.dumps(best, indent=2))
     gen = best.get("generation")
-    out.with_suffix(".toml").write_text(scenario_text(
+    best_scenario_path(params, out).write_text(scenario_text(
         params, best["values"], f"{params.scenario_name}_best",
         f"the best of scbw tune on {params.scenario_name}: cost {best['cost']:.2f}"
         + (f" in generation {gen + 1}" if gen is not None else ""),
-        header=f"Written by scbw tune (scbw_bringup.tune.write_best) beside {out.name}, from the scenario\n"
+        header=f"{WRITTEN_BY} beside {out.name}, from the scenario\n"
                f"{params.source_files[-1] if params.source_files else params.scenario_name}."))
 
 

@@ -132,10 +132,10 @@ class PatternGenerator:
         """The phase (cycles, in [0, 1)) at which pulse u_PG,i+1 (i = 0..3) switches on: where
         Eq. 13's cosine rises through h_i, phi_i - arccos(h_i) / (2 pi). Raises ValueError for a
         pulse that never switches on (h_i = 1)."""
-        half = np.arccos(self.h[i]) / (2.0 * np.pi)
-        if half <= 0.0:
+        intervals = self.on_intervals()[i]
+        if not intervals:
             raise ValueError(f"u_PG,{i + 1} never switches on (h = 1)")
-        return float((self.phi[i] - half) % 1.0)
+        return float(intervals[0][0])          # a wrapped pulse's first interval starts at its onset
 
     def next_onset_time(self, i: int, leg: int, t_from: float) -> float:
         """The first time (s) at or after t_from at which pulse u_PG,i+1 (i = 0..3) switches on in

@@ -26,6 +26,9 @@ def from_message(msg, default_onset: float, cord=None) -> VoluntaryPulse:
     if mode in (ONSET_NEXT_SWING_RIGHT, ONSET_NEXT_SWING_LEFT):
         if cord is None:
             raise PulseError("onset at the next swing: the run has not started")
+        if cord.pg.reset_on_contact:
+            raise PulseError("onset at the next swing: this run's pattern generator restarts its phase at "
+                             "touch-down (addition A2), so the next swing onset is not known ahead; give an onset")
         onset = cord.pg.next_onset_time(SWING_PULSE, mode - ONSET_NEXT_SWING_RIGHT, default_onset)
     elif mode != ONSET_AT_TIME:
         raise PulseError(f"onset_mode must be {ONSET_AT_TIME} (at onset), {ONSET_NEXT_SWING_RIGHT} (the right "

@@ -137,3 +137,48 @@ def test_a_straight_legged_landing_rings_on_the_ground_springs(normal_walking):
         finally:
             rigid.close()
             free.close()
+
+
+def test_an_obstacle_raises_f_gy_over_its_box_only(params):
+    """ground.profile = "obstacle" (choice C28): f_gy(x) of Eq. 29 is the box's height over
+    [x_start, x_end] and 0 elsewhere; a point resting at the ground's level is pushed up only there."""
+    from scbw_body.body_model import obstacle_boxes
+    from scbw_core.params import ParamError
+    assert obstacle_boxes(params).shape == (0, 3)                       # the paper's flat ground
+    box = params.with_values({"ground.profile": "obstacle", "ground.obstacle": [1.0, 1.2, 0.1]})
+    ground = Ground(box, obstacle_boxes(box), n_points=3)
+    pos = np.array([[0.9, 0.0], [1.1, 0.0], [1.3, 0.0]])
+    f = ground.reaction(pos, np.zeros((3, 2)))
+    assert f[0, 1] == 0.0 and f[2, 1] == 0.0
+    assert f[1, 1] == pytest.approx(params.ground.K_gy * 0.1)           # 10 cm into the box's spring
+    with pytest.raises(ParamError, match="ground.obstacle"):
+        params.with_values({"ground.profile": "obstacle", "ground.obstacle": [1.2, 1.0, 0.1]})
+
+
+def test_a_box_in_the_swing_foots_path_trips_the_walk(normal_walking):
+    """A 10-cm box 8 cm long where the default's right toe swings at 10.53 s, 7-9 cm above the ground
+    (only heel and toe points meet the ground, Appendix B): the right toe reaches it first, before
+    any other contact point, and the body falls; on flat ground the same run walks on."""
+    from scbw_bringup.headless import Simulation
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics
+    x0, x1, h = 12.62, 12.70, 0.1
+    box = normal_walking.with_values({"ground.profile": "obstacle", "ground.obstacle": [x0, x1, h]})
+    falls, runs = [], []
+    for params in (normal_walking, box):
+        sim = Simulation(params, keep_muscles=False)
+        sim.run(14.0)
+        falls.append(sim.fall_time)
+        runs.append(sim.rec.arrays())
+        sim.close()
+    assert falls[0] is None
+    assert falls[1] is not None and 10.5 < falls[1] < 14.0
+    kin, dt = PlanarKinematics(from_params(box)), box.simulation.dt
+    first = None
+    for k in range(int(round(9.0 / dt)), len(runs[1]["q"]), 2):
+        pos = kin.contact_points(runs[1]["q"][k], np.zeros(9))[0]
+        on = [i for i in range(4) if x0 <= pos[i, 0] <= x1 and pos[i, 1] > 0.001 and runs[1]["grf_y"][k, i] > 0]
+        if on:
+            first = (on, k * dt)
+            break
+    assert first is not None and first[0] == [1] and 10.5 < first[1] < 10.6, first      # the right toe, in swing

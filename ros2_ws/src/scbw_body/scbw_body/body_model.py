@@ -102,8 +102,11 @@ def initial_state(params, kin: PlanarKinematics):
 
 
 def obstacle_boxes(params) -> np.ndarray:
-    """Ground obstacles as rows [x_start, x_end, height] (m) of f_gy(x) (Eq. 29): none on the
-    flat ground of ground.profile = "flat", the only profile a parameter file names so far."""
+    """Ground obstacles as rows [x_start, x_end, height] (m) of f_gy(x) (Eq. 29, choice C28): none
+    on the flat ground of ground.profile = "flat", ground.obstacle's box with "obstacle"."""
+    g = params.ground
+    if g.profile == "obstacle":
+        return np.array([g.obstacle], dtype=float)
     return np.zeros((0, 3))
 
 

@@ -544,6 +544,12 @@ def fig_stick(run: Run, cyc, out: Path, other: Run | None = None) -> Path:
         ax.set_title(f"Right leg every 50 ms over two strides: {run.scenario} (red, top), "
                      f"{other.scenario} (green, below) (Fig. 6a)")
     ax.axhline(0, color="k", lw=0.8)
+    if run.params is not None:                      # the ground's obstacle (choice C28), where the figure shows it
+        from scbw_body.body_model import obstacle_boxes
+        lo, hi = ax.get_xlim()
+        for x0, x1, h in obstacle_boxes(run.params):
+            if x1 >= lo and x0 <= hi:
+                ax.add_patch(plt.Rectangle((x0, 0.0), x1 - x0, h, color="0.5", zorder=0))
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")

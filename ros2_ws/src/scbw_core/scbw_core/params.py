@@ -212,6 +212,10 @@ def check_consistency(values: Mapping[str, Mapping[str, Any]], origin: str) -> N
         if min(d[key]) < dt:
             raise ParamError(f"{origin}: key 'delays.{key}': expected every entry >= simulation.dt = {dt:g} s "
                              f"(a feedback path needs a delay), got {d[key]!r}")
+    g = values["ground"]
+    if g["profile"] == "obstacle" and not (g["obstacle"][0] < g["obstacle"][1] and g["obstacle"][2] > 0.0):
+        raise ParamError(f"{origin}: key 'ground.obstacle': expected [x_start, x_end, height] with x_start < x_end "
+                         f"and height > 0 (m), got {g['obstacle']!r}")
     rho, m_PG = values["reflex"]["W_reflex_rho"], values["pattern_generator"]["m_PG"]
     if not rho > m_PG:
         raise ParamError(f"{origin}: key 'reflex.W_reflex_rho': expected a number > pattern_generator.m_PG "

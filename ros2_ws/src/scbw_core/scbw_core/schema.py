@@ -170,7 +170,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "B_gx": num("N s/m", 0.0),
         "mu_k": num("", 0.0),
         "mu_s": num("", 0.0),
-        "profile": choice("flat"),
+        "profile": choice("flat", "obstacle"),
+        "obstacle": vec(3, "m", -1e4, 1e4),
     },
     "delays": {
         "T_pr": vec(3, "s", 0.0, 1.0),

@@ -62,7 +62,10 @@ def by_topic(path, topics):
     return {t: sorted((lt, d) for tp, lt, d in messages if tp == t) for t in topics}
 
 
-@pytest.mark.parametrize("scenario, seconds", [("normal_walking", 3.0), (ZERO_G, 4.0)])
+BALL = str(ROOT / "tests" / "scenarios" / "ball.toml")      # Section 3.2.1's ball, kicked at about 1.3 s
+
+
+@pytest.mark.parametrize("scenario, seconds", [("normal_walking", 3.0), (ZERO_G, 4.0), (BALL, 2.0)])
 def test_graph_gives_the_headless_trajectory_and_bytes(tmp_path, scenario, seconds):
     g, h = tmp_path / "graph.mcap", tmp_path / "headless.mcap"
     code, out, err = finish(scbw("run", scenario, "--duration", seconds, "--out", g, "--quiet"))

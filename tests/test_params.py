@@ -189,3 +189,25 @@ def test_every_shipped_scenario_and_tuning_file_loads():
         p = load_scenario(str(f))
         if f.name.startswith("tune_") or f.parent.name == "tuning":
             assert p.free, f                  # a tuning file says what it tunes
+
+
+def test_a_scenario_extends_another(tmp_path):
+    """`extends = "SCENARIO"`: another scenario's values (its base file's under them), a few keys on
+    top, its duration unless given; a loop of extends, or base with extends, is refused."""
+    child = write(tmp_path, 'name = "child"\nextends = "normal_walking"\n[ball]\nenabled = true\nx = 3.0\n', "child.toml")
+    c, n = load_scenario(str(child)), load_scenario("normal_walking")
+    a, b = c.as_dict(), n.as_dict()
+    assert [(s, k) for s in a for k in a[s] if a[s][k] != b[s][k]] == [("ball", "enabled"), ("ball", "x")]
+    assert c.duration_s == n.duration_s and c.scenario_name == "child" and c.source_files[-1] == str(child)
+    grandchild = write(tmp_path, 'extends = "child.toml"\nduration_s = 5.0\n[ball]\nx = 4.0\n', "grandchild.toml")
+    g = load_scenario(str(grandchild))
+    assert g.ball.enabled is True and g.ball.x == 4.0 and g.duration_s == 5.0
+    loop = write(tmp_path, 'extends = "loop.toml"\n', "loop.toml")
+    with pytest.raises(ParamError, match="comes back to this file"):
+        load_scenario(str(loop))
+    both = write(tmp_path, 'extends = "normal_walking"\nbase = "../params/scbw.toml"\n', "both.toml")
+    with pytest.raises(ParamError, match="'base' or 'extends', not both"):
+        load_scenario(str(both))
+    missing = write(tmp_path, 'extends = "no_such_walk"\n', "missing.toml")
+    with pytest.raises(ParamError, match="missing.toml: key 'extends': unknown scenario 'no_such_walk'"):
+        load_scenario(str(missing))

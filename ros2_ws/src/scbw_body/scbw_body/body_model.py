@@ -15,7 +15,8 @@ from scbw_core.delay_line import window_steps
 from scbw_core.jit import njit
 from .activation import ExcitationContraction, ec_step
 from .anthropometry import Anthropometry, from_params
-from .ground import Ground, contact_signal, foot_contact, ground_reaction
+from .ball import Ball
+from .ground import Ground, contact_signal, foot_contact, ground_height, ground_reaction
 from .kinematics import LEG_JOINTS_IN_Q, N_Q, PITCH, PlanarKinematics, add_point_forces, contact_points, leg_angles, \
     q_from_leg_angles
 from .knee_lock import knee_lock_torque
@@ -319,6 +320,7 @@ class BodyModel:
         # optional callable(step0, n) -> (n, 4, 2) external point forces (F_x, F_z) at
         # [R heel, R toe, L heel, L toe], or None
         self.external = None
+        self.ball = Ball(params, self.kin)              # Section 3.2.1's ball (off unless ball.enabled)
 
     def initial_samples(self) -> BodySamples:
         """The body sample of step 0 (before any step is taken), for the delay lines' history."""
@@ -337,6 +339,10 @@ class BodyModel:
         Q, ext_f, rec_act, rec_f, rec_F, theta, theta_dot, R_t = self._window_views(window, n)
         ext = self.external(self.step, n) if self.external is not None else None
         ext_f[:] = 0.0 if ext is None else ext
+        if self.ball.enabled:
+            kick = self.ball.forces(self.step, n, self.body.read()[0], self._ground_height)
+            if kick is not None:
+                ext_f += kick
         rec_y = np.empty((n, 18))
         steps = step_forces(rec_y, u_alpha, self.model, window)
         forces = steps.__next__
@@ -350,6 +356,9 @@ class BodyModel:
         self.step += n
         return BodySamples(self.step - n, rec_y[:, :9], rec_y[:, 9:], rec_f[:, :, 0], rec_f[:, :, 1], rec_act, rec_F,
                            theta, theta_dot, R_t)
+
+    def _ground_height(self, x: float) -> float:
+        return float(ground_height(x, self.ground.boxes))
 
     @staticmethod
     def _window_views(window: np.ndarray, n: int) -> list[np.ndarray]:
@@ -369,6 +378,8 @@ class BodyModel:
         self.step = other.step // r
         self.ec.x[:] = other.ec.x                  # views into the packed model array: copied in place
         self.ground.state[:] = other.ground.state
+        if other.ball.kick_step is not None:       # a kicked ball stays kicked
+            self.ball.kick_step = other.ball.kick_step // r
 
     def fall_in(self, s: BodySamples) -> tuple[int | None, bool]:
         """(index of the first sample of s where the body has fallen, diverged?) or (None, False)."""

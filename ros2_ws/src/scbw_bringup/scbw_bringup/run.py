@@ -127,6 +127,9 @@ def run_headless(params, duration: float, progress: bool = True, out=None, chang
             s["changes"] = listed
         if pulses:
             s["pulses"] = placed
+        ball = sim.body.ball
+        if ball.enabled:                        # Section 3.2.1's ball (choice C29): when the right toe kicked it
+            s["ball_kick_s"] = None if ball.kick_step is None else ball.kick_step * sim.dt
         if progress and s["fell"]:
             print(f"scbw: the body fell at t = {s['fall_time_s']:.3f} s (trunk COM below "
                   f"{params.simulation.fall_height} m); run ended", file=sys.stderr)

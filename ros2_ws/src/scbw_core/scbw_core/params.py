@@ -5,6 +5,7 @@ A scenario is a small TOML file:
     name = "normal_walking"
     description = "..."
     base = "../params/scbw.toml"      # optional; this is the default
+    extends = "normal_walking"        # optional, instead of base: on top of another scenario's values
     duration_s = 30.0                 # optional default run length
 
     [pattern_generator]               # any section of the base file: overrides, key by key
@@ -40,7 +41,7 @@ SCENARIO_DIR = PROJECT_ROOT / "scenarios"
 SCENARIO_KEYS: dict[str, Spec] = {
     "duration_s": num("s", 0.0, 1e6, True),
 }
-SCENARIO_TEXT_KEYS = ("name", "description", "base")
+SCENARIO_TEXT_KEYS = ("name", "description", "base", "extends")
 
 
 class Section:
@@ -212,6 +213,9 @@ def check_consistency(values: Mapping[str, Mapping[str, Any]], origin: str) -> N
         if min(d[key]) < dt:
             raise ParamError(f"{origin}: key 'delays.{key}': expected every entry >= simulation.dt = {dt:g} s "
                              f"(a feedback path needs a delay), got {d[key]!r}")
+    if values["ball"]["enabled"] and values["ball"]["duration"] < values["simulation"]["dt"]:
+        raise ParamError(f"{origin}: key 'ball.duration': expected at least simulation.dt = "
+                         f"{values['simulation']['dt']:g} s, got {values['ball']['duration']:g}")
     g = values["ground"]
     if g["profile"] == "obstacle" and not (g["obstacle"][0] < g["obstacle"][1] and g["obstacle"][2] > 0.0):
         raise ParamError(f"{origin}: key 'ground.obstacle': expected [x_start, x_end, height] with x_start < x_end "
@@ -249,8 +253,10 @@ def resolve_scenario(name_or_path: str) -> Path:
     return path
 
 
-def load_scenario(name_or_path: str) -> Params:
+def load_scenario(name_or_path: str, _chain: tuple = ()) -> Params:
     path = resolve_scenario(name_or_path)
+    if path.resolve() in _chain:
+        raise ParamError(f"{path}: 'extends' comes back to this file ({' -> '.join(str(p) for p in _chain)})")
     origin = str(path)
     data = read_toml(path)
     text = {}
@@ -263,16 +269,31 @@ def load_scenario(name_or_path: str) -> Params:
     if "duration_s" in data:
         duration = check_value(SCENARIO_KEYS["duration_s"], data.pop("duration_s"), origin, "duration_s")
     free_raw = data.pop("free", {})
-    base_path = (path.parent / text["base"]).resolve() if "base" in text else PARAMS_FILE
-    base = load_params(base_path)
+    if "extends" in text:
+        if "base" in text:
+            raise ParamError(f"{origin}: give 'base' or 'extends', not both (a scenario extended keeps its own base)")
+        parent_name = text["extends"]
+        near = path.parent / parent_name
+        try:
+            parent = load_scenario(str(near) if near.suffix == ".toml" and near.exists() else parent_name,
+                                   _chain + (path.resolve(),))
+        except ParamError as exc:
+            raise ParamError(f"{origin}: key 'extends': {exc}") from None
+        base, base_path = parent, Path(parent.source_files[0])
+        if duration is None:
+            duration = parent.duration_s
+    else:
+        base_path = (path.parent / text["base"]).resolve() if "base" in text else PARAMS_FILE
+        base = load_params(base_path)
     overrides = validate_sections(data, origin, require_all=False)
     merged = base.as_dict()
     for section, table in overrides.items():
         merged[section].update(table)
     check_consistency(merged, origin)
     free = parse_free(free_raw, origin)
+    sources = (tuple(base.source_files) if "extends" in text else (str(base_path),)) + (str(path),)
     return Params(merged, scenario_name=text.get("name", path.stem), description=text.get("description", ""),
-                  duration_s=duration, source_files=(str(base_path), str(path)), free=free)
+                  duration_s=duration, source_files=sources, free=free)
 
 
 def parse_free(table: Any, origin: str) -> dict[str, tuple[float, float]]:

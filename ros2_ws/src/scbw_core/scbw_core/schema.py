@@ -163,6 +163,12 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "K": num("Nm/rad", 0.0),
         "B": num("Nm s/rad", 0.0),
     },
+    "ball": {
+        "enabled": FLAG,
+        "x": num("m", -1e4, 1e4),
+        "force": vec(2, "N", -1e4, 1e4),
+        "duration": num("s", 0.0, 1.0),
+    },
     "ground": {
         "K_gy": pos("N/m"),
         "B_gy": num("N s/m", 0.0),

@@ -149,7 +149,7 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
     malformed pulse and one whose onset is already past, sent from other processes while the
     graph runs: the graph's u_alpha is the headless run's with the two accepted pulses, bit for bit."""
     from scbw_bringup.headless import Simulation
-    from scbw_bringup.pulse import PRESETS
+    from scbw_bringup.pulse import preset_pulse
     from scbw_core import cdr
     from scbw_core.params import load_scenario
     from scbw_spinal.voluntary import VoluntaryPulse
@@ -188,12 +188,11 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
     k_kick = int(np.argmax(u_p != 0))                              # the preset: the first pulse to arrive
     assert 0 < k_kick < int(round(onset / dt)), k_kick
     assert u3[k_kick - 1] == 0 and u3[k_kick] > 0                 # it starts as u_PG,3 switches on: the swing
-    kick = PRESETS["kick"]
+    kick = preset_pulse("kick", params)                              # as `scbw pulse --scenario ZERO_G` built it
 
     def headless(with_pulse):
         sim = Simulation(params)
-        sim.spinal.add_pulse(VoluntaryPulse(onset=k_kick * dt, duration=kick["duration"],
-                                            amplitude=params.pattern_generator.m_PG, W_V=kick["W_V"]))
+        sim.spinal.add_pulse(VoluntaryPulse(onset=k_kick * dt, **kick))
         if with_pulse:
             sim.spinal.add_pulse(VoluntaryPulse(onset=onset, duration=duration, amplitude=params.pattern_generator.m_PG,
                                                 W_V={"right": weights}))

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from scbw_body.ground import Ground, contact_signal
+from scbw_core.params import load_scenario
 
 G = 9.81
 
@@ -155,30 +156,48 @@ def test_an_obstacle_raises_f_gy_over_its_box_only(params):
         params.with_values({"ground.profile": "obstacle", "ground.obstacle": [1.2, 1.0, 0.1]})
 
 
-def test_a_box_in_the_swing_foots_path_trips_the_walk(normal_walking):
-    """A 10-cm box 8 cm long where the default's right toe swings at 10.53 s, 7-9 cm above the ground
-    (only heel and toe points meet the ground, Appendix B): the right toe reaches it first, before
-    any other contact point, and the body falls; on flat ground the same run walks on."""
-    from scbw_bringup.headless import Simulation
+def box_contacts(params, q, grf_y, t_from: float):
+    """{contact point index: first time (s) it pushes on the top of ground.obstacle's box} from t_from on."""
     from scbw_body.anthropometry import from_params
     from scbw_body.kinematics import PlanarKinematics
-    x0, x1, h = 12.62, 12.70, 0.1
-    box = normal_walking.with_values({"ground.profile": "obstacle", "ground.obstacle": [x0, x1, h]})
-    falls, runs = [], []
-    for params in (normal_walking, box):
+    x0, x1, _ = params.ground.obstacle
+    kin, dt, first = PlanarKinematics(from_params(params)), params.simulation.dt, {}
+    for k in range(int(round(t_from / dt)), len(q), 2):
+        pos = kin.contact_points(q[k], np.zeros(9))[0]
+        for i in range(4):
+            if i not in first and x0 <= pos[i, 0] <= x1 and pos[i, 1] > 0.001 and grf_y[k, i] > 0:
+                first[i] = k * dt
+    return first
+
+
+def test_the_step_over_pulse_clears_a_box_the_swing_foot_trips_on(normal_walking):
+    """scenarios/step_over.toml: a 10-cm box 6 cm long where the default's right toe swings at 10.53 s,
+    7-9 cm above the ground (only heel and toe points meet the ground, Appendix B). Without a pulse the
+    right toe reaches it first and the body falls; with the step-over preset from 10 s (Section 3.2.2)
+    the right foot passes over it without touching, and the walk goes on and comes back to its cycle.
+    On flat ground the run without a pulse walks on."""
+    from scbw_bringup.headless import Simulation
+    from scbw_bringup.run import add_preset_pulse
+    box = load_scenario("step_over")
+    out = {}
+    for name, params, pulse in (("flat", normal_walking, False), ("trip", box, False), ("step", box, True)):
         sim = Simulation(params, keep_muscles=False)
-        sim.run(14.0)
-        falls.append(sim.fall_time)
-        runs.append(sim.rec.arrays())
+        sim.run(10.0)
+        if pulse:
+            add_preset_pulse(sim, "step_over")
+        sim.run(10.0)
+        a = sim.rec.arrays()
+        out[name] = (sim.fall_time, a)
         sim.close()
-    assert falls[0] is None
-    assert falls[1] is not None and 10.5 < falls[1] < 14.0
-    kin, dt = PlanarKinematics(from_params(box)), box.simulation.dt
-    first = None
-    for k in range(int(round(9.0 / dt)), len(runs[1]["q"]), 2):
-        pos = kin.contact_points(runs[1]["q"][k], np.zeros(9))[0]
-        on = [i for i in range(4) if x0 <= pos[i, 0] <= x1 and pos[i, 1] > 0.001 and runs[1]["grf_y"][k, i] > 0]
-        if on:
-            first = (on, k * dt)
-            break
-    assert first is not None and first[0] == [1] and 10.5 < first[1] < 10.6, first      # the right toe, in swing
+    assert out["flat"][0] is None
+    fall, a = out["trip"]
+    assert fall is not None and 10.5 < fall < 14.0
+    first = box_contacts(box, a["q"], a["grf_y"], 9.0)
+    assert min(first, key=first.get) == 1 and 10.5 < first[1] < 10.6, first     # the right toe, in swing
+    fall, a = out["step"]
+    assert fall is None
+    first = box_contacts(box, a["q"], a["grf_y"], 9.0)
+    assert 0 not in first and 1 not in first, first                            # the right foot clears it
+    from scbw_bringup.run import run_summary
+    s = run_summary("step", box.simulation.dt, a["q"], a["grf_y"], False, None, False, 1.0)
+    assert s["limit_cycle_rms_deg"] < 2.0

@@ -6,7 +6,7 @@
 
 The presets are the paper's distributions W_V of Sections 3.2.1 (kicking) and 3.2.2
 (stepping over, with its reflex thresholds while the pulse is on), on both legs; their
-amplitude is m_PG and their duration a choice (docs/MODEL.md, C23). Without --at, a preset starts
+amplitude (m_PG for the kick, 0.6 m_PG for the step over) and their duration a choice (docs/MODEL.md, C23). Without --at, a preset starts
 at the right leg's next swing onset after the spinal node takes it: the node finds it in its own
 pattern generator, where u_PG,3 switches on (phase 0.562 in the default, whose epochs are fitted;
 0.59 with Table 2's). A custom pulse without --at starts at the spinal node's next window. An --at
@@ -23,11 +23,14 @@ import time
 PRESETS = {
     # Section 3.2.1: right (swing) leg [0.2 0 0 0 0.2 0 0 0 0], left (stance) leg [0 0 0.4 0 ...]
     "kick": {"W_V": {"right": [0.2, 0, 0, 0, 0.2, 0, 0, 0, 0], "left": [0, 0, 0.4, 0, 0, 0, 0, 0, 0]},
-             "duration": 0.15, "theta_th": {}},
+             "duration": 0.15, "theta_th": {}, "amplitude_over_m_PG": 1.0},
     # Section 3.2.2: right [0.7 0 0.55 0 0.3 0 0 0 0], left [0.2 0 0 0 0.3 0 0 0 0];
     # theta_th of the swing leg [0.35, -0.65, 0.55] while the pulse is on
     "step_over": {"W_V": {"right": [0.7, 0, 0.55, 0, 0.3, 0, 0, 0, 0], "left": [0.2, 0, 0, 0, 0.3, 0, 0, 0, 0]},
-                  "duration": 0.25, "theta_th": {"right": [0.35, -0.65, 0.55]}},
+                  "duration": 0.25, "theta_th": {"right": [0.35, -0.65, 0.55]},
+                  # at m_PG the fitted walk (C4's activation length scales) flexes the hip to 147 deg and falls over a
+                  # box; 0.5-0.7 m_PG clears scenarios/step_over.toml's 10-cm box and walks on (C23)
+                  "amplitude_over_m_PG": 0.6},
 }
 WAIT_FOR_GRAPH_S = 20.0
 
@@ -50,12 +53,13 @@ def numbers(text: str, n: int, what: str, finite: bool = True) -> list[float]:
 
 
 def preset_pulse(preset: str, params, duration: float | None = None, amplitude: float | None = None) -> dict:
-    """A preset's W_V, theta_th, duration (s) and amplitude (default m_PG; choice C23), as
+    """A preset's W_V, theta_th, duration (s) and amplitude (default its amplitude_over_m_PG x m_PG;
+    choice C23), as
     VoluntaryPulse's fields: for `scbw pulse --preset` and `scbw run --headless --pulse` alike."""
     p = PRESETS[preset]
     return {"W_V": p["W_V"], "theta_th": p["theta_th"],
             "duration": p["duration"] if duration is None else duration,
-            "amplitude": params.pattern_generator.m_PG if amplitude is None else amplitude}
+            "amplitude": p["amplitude_over_m_PG"] * params.pattern_generator.m_PG if amplitude is None else amplitude}
 
 
 def build(args, params):

@@ -17,29 +17,50 @@ from scbw_core.params import ParamError, load_scenario
 def test_the_ball_pushes_the_right_toe_once_for_its_duration(params):
     b = params.with_values({"ball.enabled": True, "ball.x": 0.5})
     kin = PlanarKinematics(from_params(b))
-    ball = Ball(b, kin)
     assert b.ball.force.tolist() == pytest.approx([-90 * np.cos(np.radians(30)), -90 * np.sin(np.radians(30))])
-    q = np.zeros(9)
-    q[1] = 1.0                                        # the hip 1 m up: every foot point in the air
-    toe_x = kin.contact_points(q, np.zeros(9))[0][RIGHT_TOE, 0]
+
+    def toe_at(x, z):
+        """A configuration whose right toe is at (x, z) m: the body upright, shifted."""
+        q = np.zeros(9)
+        toe = kin.contact_points(q, np.zeros(9))[0][RIGHT_TOE]
+        q[0], q[1] = x - toe[0], z - toe[1]
+        return q
+
     flat = lambda x: 0.0
-    q_before, q_at = q.copy(), q.copy()
-    q_before[0], q_at[0] = 0.5 - toe_x - 0.01, 0.5 - toe_x + 0.001   # the toe 1 cm short of the ball, then at it
-    assert ball.forces(0, 30, q_before, flat) is None and ball.kick_step is None
-    f = ball.forces(30, 30, q_at, flat)
-    assert ball.kick_step == 30 and f.shape == (30, 4, 2)
-    assert np.all(f[:, RIGHT_TOE] == b.ball.force) and np.all(f[:, [0, 2, 3]] == 0)
-    later = [ball.forces(k, 30, q_before, flat) for k in (60, 90, 120, 150)]   # the toe has gone on: it acts on
-    active = 30 + sum(0 if w is None else np.count_nonzero(w[:, RIGHT_TOE, 0]) for w in later)
-    assert active == int(round(b.ball.duration / b.simulation.dt)) == 100      # 50 ms of 0.5-ms steps
-    assert later[-1] is None and ball.forces(180, 30, q_at, flat) is None       # once kicked, gone
-    on_ground = Ball(b, kin)
-    q_low = q_at.copy()
-    q_low[1] = 0.0                                    # the toe at the ground's level: a foot in stance does not kick
-    assert on_ground.forces(0, 30, q_low, lambda x: 1.0) is None and on_ground.kick_step is None
-    assert Ball(params, kin).forces(0, 30, q_at, flat) is None          # the paper's walk has no ball
+    ball = Ball(b, kin, toe_at(0.40, 0.0))
+    assert ball.waiting and not ball.reached(10, toe_at(0.49, 0.10), flat)         # not there yet
+    assert ball.reached(11, toe_at(0.51, 0.10), flat) and ball.kick_step == 11     # moved past its back
+    assert not ball.waiting and not ball.reached(12, toe_at(0.40, 0.1), flat)      # once kicked, gone
+    f = ball.forces(0, 30)
+    assert np.all(f[11:, RIGHT_TOE] == b.ball.force) and np.all(f[:11] == 0) and np.all(f[:, [0, 2, 3]] == 0)
+    steps = int(round(b.ball.duration / b.simulation.dt))
+    active = sum(np.count_nonzero(ball.forces(k, 30)[:, RIGHT_TOE, 0]) for k in (0, 30, 60, 90))
+    assert active == steps == 100 and ball.forces(120, 30) is None                # 50 ms of 0.5-ms steps
+    # the toe must meet the ball: moving past it (not already beyond), above the ground and below its top
+    for start, end, floor in ((0.52, 0.53, 0.0), (0.40, 0.51, 0.15)):
+        other = Ball(b, kin, toe_at(start, 0.0))
+        assert not other.reached(1, toe_at(end, 0.10), lambda x, h=floor: h)
+    over = Ball(b, kin, toe_at(0.40, 0.0))
+    assert not over.reached(1, toe_at(0.51, b.ball.diameter + 0.01), flat)        # the toe passes over it
+    assert Ball(params, kin, toe_at(0.40, 0.0)).reached(1, toe_at(0.51, 0.1), flat) is False   # no ball
     with pytest.raises(ParamError, match="ball.duration"):
         params.with_values({"ball.enabled": True, "ball.duration": 0.0})
+
+
+def test_the_kick_instant_does_not_depend_on_where_a_run_is_cut():
+    """The toe is checked step by step: a run cut at 10 s or at 10.2345 s kicks at the same step and
+    gives the same body as one run (tests/scenarios/ball.toml's graph test compares it with the graph)."""
+    from scbw_bringup.headless import Simulation
+    kick = load_scenario("kick")
+    out = []
+    for cut in (None, 10.0, 10.2345):
+        sim = Simulation(kick, keep_muscles=False)
+        for seconds in ((11.0,) if cut is None else (cut, 11.0 - cut)):
+            sim.run(seconds)
+        out.append((sim.body.ball.kick_step, sim.rec.arrays()["q"]))
+        sim.close()
+    assert out[0][0] is not None and all(k == out[0][0] for k, _ in out)
+    assert all(np.array_equal(out[0][1], q) for _, q in out)
 
 
 def test_a_kick_pulse_lets_the_walk_kick_the_ball_and_go_on_while_walking_into_it_falls():
@@ -68,6 +89,6 @@ def test_the_walk_is_the_same_until_the_kick_and_differs_after():
         runs.append((sim.rec.arrays()["q"], sim.body.ball.kick_step))
         sim.close()
     (q_plain, none), (q_ball, k) = runs
-    assert none is None and k is not None and 1.2 < k * 0.0005 < 1.4
+    assert none is None and k is not None and 1.2 < k * load_scenario("normal_walking").simulation.dt < 1.4
     assert np.array_equal(q_plain[:k + 1], q_ball[:k + 1])
     assert np.abs(q_plain[k + 200] - q_ball[k + 200]).max() > 1e-4

@@ -211,3 +211,15 @@ def test_a_scenario_extends_another(tmp_path):
     missing = write(tmp_path, 'extends = "no_such_walk"\n', "missing.toml")
     with pytest.raises(ParamError, match="missing.toml: key 'extends': unknown scenario 'no_such_walk'"):
         load_scenario(str(missing))
+
+
+def test_an_extended_scenario_keeps_its_parents_free_table_and_reads_files_next_to_it(tmp_path):
+    parent = write(tmp_path, 'name = "p"\n[free]\n"cerebrocerebellum.output_scale" = [1.0, 20.0]\n', "parent.toml")
+    kept = write(tmp_path, 'extends = "parent.toml"\n[ball]\nenabled = true\n', "kept.toml")
+    own = write(tmp_path, 'extends = "parent.toml"\n[free]\n"ball.x" = [0.0, 5.0]\n', "own.toml")
+    assert dict(load_scenario(str(kept)).free) == {"cerebrocerebellum.output_scale": (1.0, 20.0)}
+    assert dict(load_scenario(str(own)).free) == {"ball.x": (0.0, 5.0)}
+    elsewhere = write(tmp_path, 'extends = "no_such.toml"\n', "elsewhere.toml")
+    with pytest.raises(ParamError, match="elsewhere.toml: key 'extends': no scenario file"):
+        load_scenario(str(elsewhere))
+    assert parent.exists()

@@ -9,31 +9,48 @@ RIGHT_TOE = 1            # index of the right toe among the contact points [R he
 
 
 class Ball:
-    """A ball at x = ball.x on the path (m). The kick starts at the first window start at which the
-    right toe, off the ground, has reached it; from then on the force acts on the right toe for
-    ball.duration. Once kicked, the ball is gone."""
+    """A ball of diameter ball.diameter whose back lies at x = ball.x on the path (m). The kick
+    starts at the first step at which the right toe moves past ball.x, at a height between the
+    ground's and the ball's top (the toe meeting the ball); from then on the force acts on the
+    right toe for ball.duration. Once kicked, the ball is gone. Checked step by step, so the
+    instant does not depend on how the run is cut into windows."""
 
-    def __init__(self, params, kin):
+    def __init__(self, params, kin, q0):
         b = params.ball
         self.enabled = bool(b.enabled)
-        self.x = float(b.x)
+        self.x, self.diameter = float(b.x), float(b.diameter)
         self.force = np.array(b.force, dtype=float)                 # (F_x, F_y) N on the right toe
         self.steps = int(round(b.duration / params.simulation.dt))
         self.kin = kin
         self.kick_step: int | None = None                           # the first step of the kick
+        self._toe_x = self._toe(q0)[0]                               # where the toe was at the last check
 
-    def forces(self, step0: int, n: int, q, ground_height) -> np.ndarray | None:
-        """External point forces (n, 4, 2) over the window of steps step0.. from the body's
-        configuration q at its start (BodyModel.external's layout), or None when none acts.
-        ground_height(x): f_gy(x) of Eq. 29, m."""
-        if not self.enabled:
-            return None
+    @property
+    def waiting(self) -> bool:
+        """The ball lies on the path, not yet kicked."""
+        return self.enabled and self.kick_step is None
+
+    def _toe(self, q) -> np.ndarray:
+        return self.kin.contact_points(np.asarray(q, dtype=float), np.zeros(len(q)))[0][RIGHT_TOE]
+
+    def reached(self, step: int, q, ground_height) -> bool:
+        """Whether the right toe, at configuration q of `step`, has just met the ball (kick_step is
+        then `step`). ground_height(x): f_gy(x) of Eq. 29, m."""
+        if not self.waiting:
+            return False
+        toe = self._toe(q)
+        before, self._toe_x = self._toe_x, toe[0]
+        floor = ground_height(toe[0])
+        if before < self.x <= toe[0] and floor < toe[1] <= floor + self.diameter:
+            self.kick_step = step
+            return True
+        return False
+
+    def forces(self, step0: int, n: int) -> np.ndarray | None:
+        """The kick's point forces (n, 4, 2) over the window of steps step0.. (BodyModel.external's
+        layout), or None when it does not act in them."""
         if self.kick_step is None:
-            toe = self.kin.contact_points(q, np.zeros_like(q))[0][RIGHT_TOE]
-            if toe[0] >= self.x and toe[1] > ground_height(toe[0]):
-                self.kick_step = step0
-            else:
-                return None
+            return None
         k = np.arange(step0, step0 + n)
         on = (k >= self.kick_step) & (k < self.kick_step + self.steps)
         if not on.any():

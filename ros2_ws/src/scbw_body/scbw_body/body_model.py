@@ -317,10 +317,10 @@ class BodyModel:
         self.q0, self.qd0 = initial_state(params, self.kin)
         self.body.reset(self.q0, self.qd0)
         self.step = 0
+        self.ball = Ball(params, self.kin, self.q0)     # Section 3.2.1's ball (off unless ball.enabled)
         # optional callable(step0, n) -> (n, 4, 2) external point forces (F_x, F_z) at
         # [R heel, R toe, L heel, L toe], or None
         self.external = None
-        self.ball = Ball(params, self.kin)              # Section 3.2.1's ball (off unless ball.enabled)
 
     def initial_samples(self) -> BodySamples:
         """The body sample of step 0 (before any step is taken), for the delay lines' history."""
@@ -339,16 +339,18 @@ class BodyModel:
         Q, ext_f, rec_act, rec_f, rec_F, theta, theta_dot, R_t = self._window_views(window, n)
         ext = self.external(self.step, n) if self.external is not None else None
         ext_f[:] = 0.0 if ext is None else ext
-        if self.ball.enabled:
-            kick = self.ball.forces(self.step, n, self.body.read()[0], self._ground_height)
-            if kick is not None:
-                ext_f += kick
+        ball = self.ball
+        kick = ball.forces(self.step, n) if ball.enabled else None     # a kick already under way
+        if kick is not None:
+            ext_f += kick
         rec_y = np.empty((n, 18))
         steps = step_forces(rec_y, u_alpha, self.model, window)
         forces = steps.__next__
         read, apply_and_step = self.body.read_flat, self.body.apply_and_step
         for i in range(n):
             rec_y[i] = read()
+            if ball.waiting and ball.reached(self.step + i, rec_y[i, :9], self._ground_height):
+                ext_f[i:] += ball.forces(self.step, n)[i:]            # the kick from this step on
             forces()
             apply_and_step(Q.tolist())
         for _ in steps:     # run the generator to its end: numba keeps the arrays of an unfinished one alive
@@ -380,6 +382,7 @@ class BodyModel:
         self.ground.state[:] = other.ground.state
         if other.ball.kick_step is not None:       # a kicked ball stays kicked
             self.ball.kick_step = other.ball.kick_step // r
+        self.ball._toe_x = other.ball._toe_x
 
     def fall_in(self, s: BodySamples) -> tuple[int | None, bool]:
         """(index of the first sample of s where the body has fallen, diverged?) or (None, False)."""

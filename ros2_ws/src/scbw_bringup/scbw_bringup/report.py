@@ -127,7 +127,9 @@ def params_of(metadata: dict):
     if "params" in meta:
         try:
             from scbw_core.params import Params
-            values = json.loads(meta["params"])
+            values = base.as_dict()     # a recording made before a key existed gets the project's value for it
+            for section, table in json.loads(meta["params"]).items():
+                values.setdefault(section, {}).update(table)
             return Params(values, scenario_name=meta.get("scenario", "?")), meta.get("scenario", "?")
         except (ValueError, KeyError, ParamError):
             pass

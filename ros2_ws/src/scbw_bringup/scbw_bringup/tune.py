@@ -654,11 +654,11 @@ def scenario_text(params: Params, values: dict, name: str, description: str, hea
     from scbw_core.params import PARAMS_FILE, ParamError, load_params, read_toml
     tuned = params.with_values(values).as_dict()
     pinned: set = set()
-    if len(params.source_files) > 1:
+    for source in params.source_files[1:]:      # the scenario and any it extends
         try:
-            pinned = {(sec, k) for sec, table in read_toml(Path(params.source_files[-1])).items()
-                      if isinstance(table, dict) and sec != "free" for k in table}
-        except ParamError:           # the scenario file has gone since it was loaded: its values are all here
+            pinned |= {(sec, k) for sec, table in read_toml(Path(source)).items()
+                       if isinstance(table, dict) and sec != "free" for k in table}
+        except ParamError:           # a scenario file has gone since it was loaded: its values are all here
             pass
     base_path = Path(params.source_files[0]).resolve() if params.source_files else PARAMS_FILE.resolve()
     base = load_params(base_path).as_dict()

@@ -6,6 +6,8 @@ A scenario is a small TOML file:
     description = "..."
     base = "../params/scbw.toml"      # optional; this is the default
     extends = "normal_walking"        # optional, instead of base: on top of another scenario's values
+                                      # (a name, or a .toml file next to this one; its [free] table and
+                                      # duration_s are kept unless this file gives its own)
     duration_s = 30.0                 # optional default run length
 
     [pattern_generator]               # any section of the base file: overrides, key by key
@@ -268,14 +270,18 @@ def load_scenario(name_or_path: str, _chain: tuple = ()) -> Params:
     duration = None
     if "duration_s" in data:
         duration = check_value(SCENARIO_KEYS["duration_s"], data.pop("duration_s"), origin, "duration_s")
+    has_free = "free" in data
     free_raw = data.pop("free", {})
     if "extends" in text:
         if "base" in text:
             raise ParamError(f"{origin}: give 'base' or 'extends', not both (a scenario extended keeps its own base)")
         parent_name = text["extends"]
-        near = path.parent / parent_name
+        # a file name (with .toml or a /) is read next to this file, like base; anything else names a scenario
+        is_file = parent_name.endswith(".toml") or "/" in parent_name
+        if is_file and not (path.parent / parent_name).exists():
+            raise ParamError(f"{origin}: key 'extends': no scenario file {path.parent / parent_name}")
         try:
-            parent = load_scenario(str(near) if near.suffix == ".toml" and near.exists() else parent_name,
+            parent = load_scenario(str(path.parent / parent_name) if is_file else parent_name,
                                    _chain + (path.resolve(),))
         except ParamError as exc:
             raise ParamError(f"{origin}: key 'extends': {exc}") from None
@@ -291,6 +297,8 @@ def load_scenario(name_or_path: str, _chain: tuple = ()) -> Params:
         merged[section].update(table)
     check_consistency(merged, origin)
     free = parse_free(free_raw, origin)
+    if "extends" in text and not has_free:
+        free = dict(base.free)                  # an extended scenario keeps its parent's [free] table unless it has one
     sources = (tuple(base.source_files) if "extends" in text else (str(base_path),)) + (str(path),)
     return Params(merged, scenario_name=text.get("name", path.stem), description=text.get("description", ""),
                   duration_s=duration, source_files=sources, free=free)

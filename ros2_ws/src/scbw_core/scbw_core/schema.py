@@ -166,6 +166,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
     "ball": {
         "enabled": FLAG,
         "x": num("m", -1e4, 1e4),
+        "diameter": pos("m"),
         "force": vec(2, "N", -1e4, 1e4),
         "duration": num("s", 0.0, 1.0),
     },

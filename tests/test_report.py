@@ -118,6 +118,7 @@ def test_metrics_of_a_gait_with_known_answers(tmp_path, params):
     assert "mean propulsion_onset_stance" in html
     # a recording without /scbw/initial_state has no history for the delay lines: no COM channel, said so
     assert m["com_channel"] is None and "com_channel.png" not in m["figures"] and "no /scbw/initial_state" in html
+    assert "stick_figure_pulse.png" not in m["figures"]                  # no voluntary pulse in this run
 
 
 def test_the_knee_loading_measures_follow_the_ground_reaction_and_the_foot(tmp_path, params):
@@ -335,3 +336,15 @@ def test_replay_leaves_out_a_topic_recorded_with_another_definition_of_its_type(
             from scbw_bringup.reading import channel_types
             from scbw_bringup.replay import _fields
             assert _fields(channel_types(path)["/scbw/voluntary_pulse"][1]) == _fields(now)
+
+
+def test_a_run_with_a_voluntary_pulse_gets_the_stick_figure_around_it(tmp_path):
+    """The paper's Fig. 5a: the body around a kick or step over, here the step-over preset over
+    scenarios/step_over.toml's box (drawn where the figure shows it)."""
+    from scbw_bringup.report import report
+    path = tmp_path / "step.mcap"
+    s = run_headless(load_scenario("step_over"), 11.5, progress=False, out=path, pulses=[(10.0, "step_over")])
+    assert not s["fell"]
+    m = report(path, tmp_path / "rep")
+    assert "stick_figure_pulse.png" in m["figures"]
+    assert (tmp_path / "rep" / "stick_figure_pulse.png").stat().st_size > 10000

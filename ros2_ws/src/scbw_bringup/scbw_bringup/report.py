@@ -545,8 +545,14 @@ def fig_stick(run: Run, cyc, out: Path, other: Run | None = None) -> Path:
         _stick(ax, o2, oa, ob, legs=(0,), color_override="tab:green", dy=-2.0)
         ax.set_title(f"Right leg every 50 ms over two strides: {run.scenario} (red, top), "
                      f"{other.scenario} (green, below) (Fig. 6a)")
+    _ground(ax, run, plt)
+    return _save(fig, out / "stick_figure.png")
+
+
+def _ground(ax, run: Run, plt) -> None:
+    """The ground line, the obstacle (choice C28) where the figure shows it, equal axes."""
     ax.axhline(0, color="k", lw=0.8)
-    if run.params is not None:                      # the ground's obstacle (choice C28), where the figure shows it
+    if run.params is not None:
         from scbw_body.body_model import obstacle_boxes
         lo, hi = ax.get_xlim()
         for x0, x1, h in obstacle_boxes(run.params):
@@ -555,7 +561,26 @@ def fig_stick(run: Run, cyc, out: Path, other: Run | None = None) -> Path:
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
-    return _save(fig, out / "stick_figure.png")
+
+
+PULSE_STICK_BEFORE_S, PULSE_STICK_AFTER_S = 0.3, 0.9    # the stick figure around a voluntary pulse (Fig. 5a)
+
+
+def fig_stick_pulse(run: Run, out: Path) -> Path | None:
+    """The stick figure around the run's first voluntary pulse (its cortical u_p switching on), as
+    the paper's Fig. 5a shows kicking and stepping over; None for a run without one."""
+    if run.u_p is None or not np.any(run.u_p != 0):
+        return None
+    k = int(np.argmax(np.any(run.u_p != 0, axis=1)))
+    a = max(0, k - int(round(PULSE_STICK_BEFORE_S / run.dt)))
+    b = min(len(run.q) - 1, k + int(round(PULSE_STICK_AFTER_S / run.dt)))
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(11, 3.6))
+    _stick(ax, run, a, b)
+    ax.set_title(f"Stick figure every 50 ms around the voluntary pulse from {run.t[k]:.2f} s "
+                 f"({run.t[a]:.2f}-{run.t[b]:.2f} s); right leg red, left blue (Fig. 5a)")
+    _ground(ax, run, plt)
+    return _save(fig, out / "stick_figure_pulse.png")
 
 
 def fig_phase_planes(run: Run, out: Path) -> Path:
@@ -775,7 +800,7 @@ def report(path, out_dir, other_path=None, speed: str | None = None, log=None) -
     m["com_channel"] = com_channel_metrics(cb, cyc)
     loading = knee_loading(run, cyc)
     m["knee_loading"] = knee_loading_metrics(run, loading, cyc)
-    figs = [fig_stick(run, cyc, out_dir, other), fig_phase_planes(run, out_dir),
+    figs = [fig_stick(run, cyc, out_dir, other), fig_stick_pulse(run, out_dir), fig_phase_planes(run, out_dir),
             fig_joint_angles(run, cyc, spd, out_dir, other), fig_activations(run, cyc, spd, out_dir),
             fig_grf(run, cyc, spd, out_dir), fig_pulses(run, cyc, out_dir), fig_com_channel(run, cb, cyc, out_dir),
             fig_knee_loading(run, loading, cyc, out_dir)]

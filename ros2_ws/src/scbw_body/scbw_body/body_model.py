@@ -347,10 +347,12 @@ class BodyModel:
         steps = step_forces(rec_y, u_alpha, self.model, window)
         forces = steps.__next__
         read, apply_and_step = self.body.read_flat, self.body.apply_and_step
+        waiting = ball.waiting                   # a local flag: the loop below is the hot path
         for i in range(n):
             rec_y[i] = read()
-            if ball.waiting and ball.reached(self.step + i, rec_y[i, :9], self._ground_height):
+            if waiting and ball.reached(self.step + i, rec_y[i, :9], self._ground_height):
                 ext_f[i:] += ball.forces(self.step, n)[i:]            # the kick from this step on
+                waiting = False
             forces()
             apply_and_step(Q.tolist())
         for _ in steps:     # run the generator to its end: numba keeps the arrays of an unfinished one alive

@@ -340,7 +340,7 @@ class BodyModel:
         ext = self.external(self.step, n) if self.external is not None else None
         ext_f[:] = 0.0 if ext is None else ext
         ball = self.ball
-        kick = ball.forces(self.step, n) if ball.enabled else None     # a kick already under way
+        kick = ball.forces(self.step, n)             # a kick already under way (None without one)
         if kick is not None:
             ext_f += kick
         rec_y = np.empty((n, 18))

@@ -349,10 +349,10 @@ def run_pulses(args, params, duration: float, changes, origin: str = "run: --pul
     if args.pulse and any(k.startswith("pattern_generator.") for _, values in changes for k in values):
         raise ParamError(f"{origin}: not with a --change of the pattern generator (it moves the swing onsets)")
     out = []
+    cycle = 1.0 / params.pattern_generator.f_PG
     # from T, the onset comes within a cycle; the pulse then lasts its duration and travels T_sp down,
     # and the spinal cord lets it go at the next window's start
-    reach = (1.0 / params.pattern_generator.f_PG + float(params.delays.T_sp.max())
-             + window_steps(params) * params.simulation.dt)
+    reach = cycle + float(params.delays.T_sp.max()) + window_steps(params) * params.simulation.dt
     for spec in args.pulse:
         preset, sep, t_text = spec.partition("@")
         if preset not in PRESETS:
@@ -361,14 +361,15 @@ def run_pulses(args, params, duration: float, changes, origin: str = "run: --pul
             t = float(t_text) if sep else math.nan
         except ValueError:
             t = math.nan
-        latest = duration - 1.0 / params.pattern_generator.f_PG - PRESETS[preset]["duration"]
+        pulse_s = PRESETS[preset]["duration"]
+        latest = duration - cycle - pulse_s
         if not (math.isfinite(t) and 0.0 <= t <= latest):
             raise ParamError(f"{origin}: '{spec}': expected PRESET@T with T a time in seconds from 0 to {latest:.2f} "
                              f"(so that the pulse, within a cycle of T, ends inside the run's {duration:g} s)")
-        near = [tc for tc, _ in changes if t <= tc <= t + reach + PRESETS[preset]["duration"]]
+        near = [tc for tc, _ in changes if t <= tc <= t + reach + pulse_s]
         if near:
             raise ParamError(f"{origin}: '{spec}': the change at {near[0]:g} s may come while the pulse is on its way "
-                             f"(up to {reach + PRESETS[preset]['duration']:.2f} s after {t:g} s); move one of them")
+                             f"(up to {reach + pulse_s:.2f} s after {t:g} s); move one of them")
         out.append((t, preset))
     return out
 

@@ -54,8 +54,8 @@ def numbers(text: str, n: int, what: str, finite: bool = True) -> list[float]:
 
 def preset_pulse(preset: str, params, duration: float | None = None, amplitude: float | None = None) -> dict:
     """A preset's W_V, theta_th, duration (s) and amplitude (default its amplitude_over_m_PG x m_PG;
-    choice C23), as
-    VoluntaryPulse's fields: for `scbw pulse --preset` and `scbw run --headless --pulse` alike."""
+    choice C23) as VoluntaryPulse's fields: for `scbw pulse --preset` and `scbw run --headless
+    --pulse` alike."""
     p = PRESETS[preset]
     return {"W_V": p["W_V"], "theta_th": p["theta_th"],
             "duration": p["duration"] if duration is None else duration,

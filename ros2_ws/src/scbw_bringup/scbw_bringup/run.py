@@ -60,11 +60,11 @@ def add_preset_pulse(sim: Simulation, preset: str) -> dict:
     """A voluntary pulse preset (scbw_bringup.pulse.PRESETS: Sections 3.2.1-3.2.2, choice C23) into
     a headless run, at the right leg's first swing onset (u_PG,3 on) from the run's present time on,
     as the spinal node places `scbw pulse --preset` in the graph. Returns what the summary lists."""
-    from scbw_spinal.pulse_message import SWING_PULSE
+    from scbw_spinal.pulse_message import swing_onset
     from scbw_spinal.voluntary import VoluntaryPulse
     from .pulse import preset_pulse
     p = preset_pulse(preset, sim.params)
-    onset = sim.spinal.pg.next_onset_time(SWING_PULSE, 0, sim.t)
+    onset = swing_onset(sim.spinal, 0, sim.t)
     sim.spinal.add_pulse(VoluntaryPulse(onset=onset, **p))
     return {"preset": preset, "from_t_s": sim.t, "onset_s": onset, "duration_s": p["duration"]}
 

@@ -173,8 +173,9 @@ def validate_sections(data: Mapping[str, Any], origin: str, require_all: bool) -
     out: dict[str, dict[str, Any]] = {}
     for section, table in data.items():
         if section not in SCHEMA and not isinstance(table, dict):
-            raise ParamError(f"{origin}: unknown top-level key '{section}' (a scenario's are name, description, "
-                             f"base and duration_s; parameters go in their [section]){close_matches(section, SCHEMA)}")
+            known = ", ".join((*SCENARIO_TEXT_KEYS, *SCENARIO_KEYS))
+            raise ParamError(f"{origin}: unknown top-level key '{section}' (a scenario's are {known}; parameters go "
+                             f"in their [section]){close_matches(section, SCHEMA)}")
         if section not in SCHEMA:
             raise ParamError(f"{origin}: unknown section [{section}]{close_matches(section, SCHEMA)}")
         if not isinstance(table, dict):
@@ -285,12 +286,12 @@ def load_scenario(name_or_path: str, _chain: tuple = ()) -> Params:
                                    _chain + (path.resolve(),))
         except ParamError as exc:
             raise ParamError(f"{origin}: key 'extends': {exc}") from None
-        base, base_path = parent, Path(parent.source_files[0])
+        base, sources = parent, tuple(parent.source_files)
         if duration is None:
             duration = parent.duration_s
     else:
         base_path = (path.parent / text["base"]).resolve() if "base" in text else PARAMS_FILE
-        base = load_params(base_path)
+        base, sources = load_params(base_path), (str(base_path),)
     overrides = validate_sections(data, origin, require_all=False)
     merged = base.as_dict()
     for section, table in overrides.items():
@@ -299,9 +300,8 @@ def load_scenario(name_or_path: str, _chain: tuple = ()) -> Params:
     free = parse_free(free_raw, origin)
     if "extends" in text and not has_free:
         free = dict(base.free)                  # an extended scenario keeps its parent's [free] table unless it has one
-    sources = (tuple(base.source_files) if "extends" in text else (str(base_path),)) + (str(path),)
     return Params(merged, scenario_name=text.get("name", path.stem), description=text.get("description", ""),
-                  duration_s=duration, source_files=sources, free=free)
+                  duration_s=duration, source_files=sources + (str(path),), free=free)
 
 
 def parse_free(table: Any, origin: str) -> dict[str, tuple[float, float]]:

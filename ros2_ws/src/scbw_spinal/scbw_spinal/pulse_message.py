@@ -10,6 +10,17 @@ ONSET_AT_TIME, ONSET_NEXT_SWING_RIGHT, ONSET_NEXT_SWING_LEFT = 0, 1, 2     # Vol
 SWING_PULSE = 2              # u_PG,3 (IP, BFS, TA, RF: swing flexion): its onset begins a leg's swing
 
 
+def swing_onset(cord, leg: int, t_from: float) -> float:
+    """The first time (s) from t_from on at which u_PG,3 switches on in leg (0 right, 1 left) of
+    `cord`'s pattern generator: where a preset starts (choice C23), in the graph's spinal node and
+    in a headless run alike. Raises PulseError for a run whose phase restarts at touch-down
+    (addition A2), where a touch-down before then would move it."""
+    if cord.pg.reset_on_contact:
+        raise PulseError("onset at the next swing: this run's pattern generator restarts its phase at "
+                         "touch-down (addition A2), so the next swing onset is not known ahead; give an onset")
+    return cord.pg.next_onset_time(SWING_PULSE, leg, t_from)
+
+
 def from_message(msg, default_onset: float, cord=None) -> VoluntaryPulse:
     """A validated pulse. default_onset (s) is the spinal cord's next window: onset < 0 means it,
     and an onset before it is refused (that part of the pulse could no longer be applied). With
@@ -26,10 +37,7 @@ def from_message(msg, default_onset: float, cord=None) -> VoluntaryPulse:
     if mode in (ONSET_NEXT_SWING_RIGHT, ONSET_NEXT_SWING_LEFT):
         if cord is None:
             raise PulseError("onset at the next swing: the run has not started")
-        if cord.pg.reset_on_contact:
-            raise PulseError("onset at the next swing: this run's pattern generator restarts its phase at "
-                             "touch-down (addition A2), so the next swing onset is not known ahead; give an onset")
-        onset = cord.pg.next_onset_time(SWING_PULSE, mode - ONSET_NEXT_SWING_RIGHT, default_onset)
+        onset = swing_onset(cord, mode - ONSET_NEXT_SWING_RIGHT, default_onset)
     elif mode != ONSET_AT_TIME:
         raise PulseError(f"onset_mode must be {ONSET_AT_TIME} (at onset), {ONSET_NEXT_SWING_RIGHT} (the right "
                          f"leg's next swing) or {ONSET_NEXT_SWING_LEFT} (the left leg's), got {mode}")

@@ -77,6 +77,10 @@ def test_graph_gives_the_headless_trajectory_and_bytes(tmp_path, scenario, secon
     assert abs(graph["distance_m"] - headless["distance_m"]) <= 1e-9
     for k in ("fell", "fall_time_s", "strides", "sim_duration_s", "mean_speed_mps"):
         assert graph[k] == headless[k], k
+    if scenario == BALL:             # the graph reads the kick from its recording, headless from its Ball
+        assert 1.2 < graph["ball_kick_s"] < 1.4 and graph["ball_kick_s"] == headless["ball_kick_s"]
+    else:
+        assert "ball_kick_s" not in graph and "ball_kick_s" not in headless
     a, b = by_topic(g, STATE_AND_COMMANDS), by_topic(h, STATE_AND_COMMANDS)
     for t in STATE_AND_COMMANDS:
         assert len(a[t]) > 0 and a[t] == b[t], t

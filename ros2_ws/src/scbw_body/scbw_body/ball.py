@@ -58,3 +58,26 @@ class Ball:
         f = np.zeros((n, 4, 2))
         f[on, RIGHT_TOE] = self.force
         return f
+
+
+def kick_step_of(params, q, steps) -> int | None:
+    """The first step of the kick in a recorded run: Ball.reached, the rule the body applies as it
+    steps, read over the run's configurations q (n, 9) at steps (n,) (its /scbw/body_state, e.g. a
+    graph run's, whose body node keeps the Ball to itself; each sample the state after its step),
+    from Appendix C's initial state as the body starts. None when the ball is off or the toe never
+    met it."""
+    from .anthropometry import from_params
+    from .body_model import initial_state, obstacle_boxes
+    from .ground import ground_height
+    from .kinematics import PlanarKinematics
+
+    if not params.ball.enabled:
+        return None
+    kin = PlanarKinematics(from_params(params))
+    boxes = obstacle_boxes(params)
+    ball = Ball(params, kin, initial_state(params, kin)[0])
+    height = lambda x: float(ground_height(x, boxes))
+    for step, qi in zip(steps, np.asarray(q, dtype=float)):
+        if ball.reached(int(step), qi, height):
+            return ball.kick_step
+    return None

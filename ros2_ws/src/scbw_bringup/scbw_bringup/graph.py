@@ -99,6 +99,10 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         incomplete = "the recording is cut short" if truncated else run_incomplete(messages)
         stepping = body_final[-1].wall_time if body_final and body_final[-1].wall_time > 0 else wall
         summary = run_summary(params.scenario_name, b["dt"], b["q"], b["grf_y"], fell, fall_time, diverged, stepping)
+        if params.ball.enabled:      # Section 3.2.1's ball (C29): when the right toe kicked it, as headless
+            from scbw_body.ball import kick_step_of
+            kick = kick_step_of(params, b["q"], b["step"])
+            summary["ball_kick_s"] = None if kick is None else kick * b["dt"]
         summary["wall_time_with_startup_s"] = wall
         summary["recording"] = str(out)
         summary["node_exit_codes"] = codes

@@ -49,6 +49,11 @@ def test_posture_terms_known_answers(normal_walking):
     upright = posture_terms(normal_walking, *posture(n, np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
                                                      half, ~half))
     assert upright == {"knee_excess_rad": 0.0, "trunk_excess_rad": 0.0, "ankle_at_limit": 0.0}
+    # the lean is measured from the trunk reference (Eq. 24): bent walking's 0.7 rad (App. C.2)
+    bent = normal_walking.with_values({"vestibulospinal.theta_tr_ref": 0.7})
+    assert posture_terms(bent, q, grf_y)["trunk_excess_rad"] == pytest.approx(0.30)    # |0.25 - 0.7| - 0.15
+    at_ref = posture(n, knee_r, knee_l, ankle_r, np.full(n, 0.8), half, ~half)
+    assert posture_terms(bent, *at_ref)["trunk_excess_rad"] == 0.0                       # 0.1 from it: within 0.15
 
 
 def test_timing_terms_known_answers(normal_walking):

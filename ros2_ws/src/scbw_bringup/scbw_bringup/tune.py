@@ -19,7 +19,7 @@ from scbw_core.params import Params
 
 
 KNEE_STANCE_MAX = 0.35       # rad: normative stance knee flexion peaks near 20 deg (data/normative)
-TRUNK_PITCH_MAX = 0.15       # rad: an upright trunk leans less than ~9 deg
+TRUNK_PITCH_MAX = 0.15       # rad: a trunk held at its reference strays less than ~9 deg from it (upright: leans < 9 deg)
 LIMIT_MARGIN = 0.035         # rad: within 2 deg of the ankle range limit (A1) counts as resting on it
 DIVERGED_PENALTY = 1e4       # added to the cost a run that blew up numerically has as a fall: it ranks below that fall
 BROKEN_COST = 1e6            # a candidate whose cost cannot be computed (an exception, a NaN): below every run
@@ -32,7 +32,8 @@ LOOP_KEYS = ("cerebrocerebellum.output_scale", "vestibulospinal.output_scale")  
 def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
     """Human-likeness of a run's posture, for the tuner's optional posture term:
     knee_excess = mean over stance samples of the knee flexion beyond KNEE_STANCE_MAX (rad),
-    trunk_excess = mean |trunk pitch| beyond TRUNK_PITCH_MAX (rad),
+    trunk_excess = mean |trunk pitch - theta_tr,ref| beyond TRUNK_PITCH_MAX (rad): the lean away from
+    the vestibulospinal reference of Eq. 24 (upright in normal walking, 0.7 rad in bent walking, App. C.2),
     ankle_at_limit = fraction of leg samples with the ankle within LIMIT_MARGIN of a limit of A1."""
     from scbw_body.kinematics import leg_angles
     from scbw_body.ground import contact_signal
@@ -41,7 +42,8 @@ def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
     stance = contact_signal(grf_y[:, 0::2], grf_y[:, 1::2]) > 0.0
     flex = np.clip(-theta[..., 1] - KNEE_STANCE_MAX, 0.0, None)
     knee_excess = float(flex[stance].mean()) if stance.any() else 0.0
-    trunk_excess = float(np.clip(np.abs(q[:, 2]) - TRUNK_PITCH_MAX, 0.0, None).mean())
+    away = np.abs(q[:, 2] - params.vestibulospinal.theta_tr_ref)
+    trunk_excess = float(np.clip(away - TRUNK_PITCH_MAX, 0.0, None).mean())
     lim = params.ankle_limit
     ankle = theta[..., 0]
     at_limit = (ankle > lim.theta_max - LIMIT_MARGIN) | (ankle < lim.theta_min + LIMIT_MARGIN)

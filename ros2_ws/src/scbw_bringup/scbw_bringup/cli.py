@@ -33,7 +33,7 @@ EXIT_BAD_INPUT = 2
 TUNE_TERM_WEIGHTS = (
     ("--posture-weight", 0.0,
      "weight of the posture term (stance knee flexion beyond 20 deg, trunk lean "
-     "beyond 9 deg, ankle resting on its range limit); 0 = off"),
+     "beyond 9 deg from theta_tr,ref, ankle resting on its range limit); 0 = off"),
     ("--timing-weight", 0.0,
      "weight of the timing term (heel strikes away from the end of the pattern "
      "generator's FOW epoch, stance fraction away from the normative); 0 = off"),

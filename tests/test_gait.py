@@ -47,6 +47,22 @@ def test_peaks_counts_prominent_maxima_only():
     assert gf.peaks(np.exp(-((x - 0.5) / 0.2) ** 2), 0.05) == [100]
 
 
+def test_summary_speed_and_trunk_lean_are_the_last_ten_seconds():
+    """mean_speed_mps and trunk_pitch_deg read the last 10 s: a body that walks 1.0 m/s leaning
+    0.1 rad and then 1.5 m/s leaning 0.3 rad (made-up samples, 20 s at 10 ms)."""
+    dt, n = 0.01, 2000
+    late = np.arange(n) >= n - 1001                       # the window: the last 1000 steps and the sample before
+    v = np.where(late, 1.5, 1.0)
+    q = np.zeros((n, 9))
+    q[:, 0] = np.concatenate([[0.0], np.cumsum(v[1:] * dt)])
+    q[:, 2] = np.where(late, 0.3, 0.1)
+    none = np.zeros((n, 2))
+    s = gait.summarise(dt, q, leg_angles(q), none, none, False, None)
+    assert s["mean_speed_mps"] == pytest.approx(1.5)
+    assert s["trunk_pitch_deg"] == pytest.approx(np.degrees(0.3))
+    assert s["distance_m"] == pytest.approx(998 * 0.01 * 1.0 + 1001 * 0.01 * 1.5)    # the steps into samples 1..n-1
+
+
 def test_a_heel_strike_is_the_first_heel_contact_after_a_swing():
     """gait.foot_strikes (choice C24) on made-up contact signals, 1-ms samples: strikes at the heel's
     landings after swings only. A heel that lifts for 0.15 s in stance while the toe carries the

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from scbw_body.kinematics import PITCH
+
 # A heel strike is the heel's first contact (F_gy^heel > 0 rising) once the foot has swung: been off the
 # ground (R_t of Eq. 12 at 0) for at least this long in all since the last strike, with no contact of that
 # length in between. A heel that lifts in stance and lands again while the toe carries the foot, a heel
@@ -105,7 +107,8 @@ def limit_cycle_rms_deg(theta: np.ndarray, strikes: np.ndarray, last: int = 5) -
 def summarise(dt: float, q: np.ndarray, theta: np.ndarray, R_t: np.ndarray, heel: np.ndarray, fell: bool,
               fall_time: float | None, speed_window_s: float = 10.0) -> dict:
     """The gait part of a run summary (see README: summary JSON keys). R_t, heel: (n, 2) foot
-    and heel contact of [right, left]."""
+    and heel contact of [right, left]. mean_speed_mps and trunk_pitch_deg (the trunk's mean pitch,
+    forward +, the lean Eq. 24's reference sets) are over the last speed_window_s."""
     n = len(q)
     duration = n * dt
     x = q[:, 0]
@@ -122,6 +125,7 @@ def summarise(dt: float, q: np.ndarray, theta: np.ndarray, R_t: np.ndarray, heel
         "fall_time_s": fall_time,
         "distance_m": float(x[-1] - x[0]),
         "mean_speed_mps": mean_speed,
+        "trunk_pitch_deg": float(np.degrees(q[-1 - w:, PITCH].mean())),
         "strides": int(len(right)),
         "left_strikes": int(len(left)),
         "stride_period_s": period,

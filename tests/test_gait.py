@@ -63,6 +63,19 @@ def test_summary_speed_and_trunk_lean_are_the_last_ten_seconds():
     assert s["distance_m"] == pytest.approx(998 * 0.01 * 1.0 + 1001 * 0.01 * 1.5)    # the steps into samples 1..n-1
 
 
+def test_hip_over_stance_ankle_is_the_stance_legs_lean(params):
+    """A straight right leg standing alone, its thigh and shank pitched 0.1 rad (upper end ahead): the
+    hip lies (L_th + L_sh) sin 0.1 ahead of its ankle; the swinging left leg does not count."""
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics, q_from_leg_angles
+
+    kin = PlanarKinematics(from_params(params))
+    q = np.array([q_from_leg_angles(0.0, 0.9, 0.0, [[0.0, 0.0, -0.1], [0.3, -0.8, 0.5]])] * 10)
+    alone = np.tile([1.0, 0.0], (10, 1))
+    assert gait.hip_over_stance_ankle(kin, q, alone) == pytest.approx((kin.L_th + kin.L_sh) * np.sin(0.1))
+    assert gait.hip_over_stance_ankle(kin, q, np.ones((10, 2))) is None          # double support only
+
+
 def test_a_heel_strike_is_the_first_heel_contact_after_a_swing():
     """gait.foot_strikes (choice C24) on made-up contact signals, 1-ms samples: strikes at the heel's
     landings after swings only. A heel that lifts for 0.15 s in stance while the toe carries the

@@ -83,6 +83,19 @@ def flight_fraction(R_t: np.ndarray) -> float:
     return float(np.mean(~R[:, 0] & ~R[:, 1])) if len(R) else 0.0
 
 
+def hip_over_stance_ankle(kin, q: np.ndarray, R_t: np.ndarray) -> float | None:
+    """How far the hip lies ahead of the stance leg's ankle (m, mean over single support, both legs):
+    Section 3.2.3 says that in bent walking "the hip is displaced backwards compared with its
+    position of normal walking". kin: the body's PlanarKinematics; R_t: (n, 2) foot contact
+    [right, left] of Eq. 12. None without single support."""
+    ahead = []
+    for leg, other in ((0, 1), (1, 0)):
+        single = np.flatnonzero((R_t[:, leg] > 0) & (R_t[:, other] == 0))
+        ankle = 3 + 4 * leg                 # joint_positions: trunk top, hip, then knee, ankle, heel, toe per leg
+        ahead += [q[i, 0] - kin.joint_positions(q[i])[ankle][0] for i in single]
+    return float(np.mean(ahead)) if ahead else None
+
+
 def time_normalised_cycles(signal: np.ndarray, strikes: np.ndarray, n_points: int = 101) -> np.ndarray:
     """(cycles, n_points, channels): signal (samples, channels) resampled from each strike to the next."""
     signal = np.asarray(signal, dtype=float).reshape(len(signal), -1)

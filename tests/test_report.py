@@ -348,3 +348,14 @@ def test_a_run_with_a_voluntary_pulse_gets_the_stick_figure_around_it(tmp_path):
     m = report(path, tmp_path / "rep")
     assert "stick_figure_pulse.png" in m["figures"]
     assert (tmp_path / "rep" / "stick_figure_pulse.png").stat().st_size > 10000
+
+
+def test_figures_name_fig_7_for_bent_walking(normal_walking):
+    """The figures mirror Fig. 4's panels for normal walking and Fig. 7's for forward bent walking (a
+    trunk reference leaning forward, App. C.2)."""
+    from types import SimpleNamespace
+    from scbw_bringup.report import _paper_fig
+    from scbw_core.params import load_scenario
+
+    assert _paper_fig(SimpleNamespace(params=normal_walking), "4a", "7a") == "Fig. 4a"
+    assert _paper_fig(SimpleNamespace(params=load_scenario("bent_walking")), "4a", "7a") == "Fig. 7a"

@@ -522,6 +522,12 @@ def _stick(ax, run: Run, a: int, b: int, legs=(0, 1), color_override=None, every
             ax.plot(xs, np.array(zs) + dy, color=c, lw=0.7)
 
 
+def _paper_fig(run: Run, normal: str, bent: str) -> str:
+    """The paper's figure a plot mirrors: Fig. 4's panel for normal walking, Fig. 7's for forward bent
+    walking (a run whose trunk reference theta_tr,ref of Eq. 24 leans forward, as Appendix C.2's)."""
+    return f"Fig. {bent}" if run.params.vestibulospinal.theta_tr_ref > 0 else f"Fig. {normal}"
+
+
 def fig_stick(run: Run, cyc, out: Path, other: Run | None = None) -> Path:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(11, 3.6 if other is None else 4.6))
@@ -532,7 +538,7 @@ def fig_stick(run: Run, cyc, out: Path, other: Run | None = None) -> Path:
     if other is None:
         _stick(ax, run, a, b)
         ax.set_title(f"Stick figure every 50 ms over two strides ({run.t[a]:.2f}-{run.t[b]:.2f} s); "
-                     "right leg red, left blue (Fig. 4a)")
+                     f"right leg red, left blue ({_paper_fig(run, '4a', '7a')})")
     else:
         _stick(ax, run, a, b, legs=(0,), color_override="tab:red")
         oc = strides(events(other), 0)
@@ -600,7 +606,7 @@ def fig_phase_planes(run: Run, out: Path) -> Path:
             ax.set_xlabel("angle (deg, clinical)")
             ax.set_ylabel("rate (deg/s)")
     fig.suptitle("Joint phase planes; colour runs from the start (purple) to the end (yellow): "
-                 "convergence to a limit cycle (Fig. 4b)")
+                 f"convergence to a limit cycle ({_paper_fig(run, '4b', '7b')})")
     return _save(fig, out / "phase_planes.png")
 
 
@@ -656,7 +662,7 @@ def fig_activations(run: Run, cyc, speed: str, out: Path) -> Path | None:
             ax.legend(loc="upper right", fontsize=6)
     axs[-1].set_xlabel("gait cycle (%), right leg")
     fig.suptitle("Muscle activations (each scaled to its peak) beside normal on/off timing (grey bars)\n"
-                 "and EMG envelopes where they exist (Fig. 4d)")
+                 f"and EMG envelopes where they exist ({_paper_fig(run, '4d', '7c')}; the EMG is of normal walking)")
     return _save(fig, out / "activations.png")
 
 

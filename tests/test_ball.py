@@ -1,5 +1,5 @@
 """Section 3.2.1's ball (choice C29): the kick's reaction on the right toe, once, for 50 ms, from
-the first window start at which the toe, in swing, has reached the ball; and what it does to the
+the first step at which the toe, in swing, has reached the ball; and what it does to the
 walk with and without the kick pulse."""
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 
 from conftest import ROOT
 from scbw_body.anthropometry import from_params
-from scbw_body.ball import RIGHT_TOE, Ball
+from scbw_body.ball import RIGHT_TOE, Ball, kick_step_of
 from scbw_body.kinematics import PlanarKinematics
 from scbw_bringup.run import run_headless
 from scbw_core.params import ParamError, load_scenario
@@ -92,3 +92,25 @@ def test_the_walk_is_the_same_until_the_kick_and_differs_after():
     assert none is None and k is not None and 1.2 < k * load_scenario("normal_walking").simulation.dt < 1.4
     assert np.array_equal(q_plain[:k + 1], q_ball[:k + 1])
     assert np.abs(q_plain[k + 200] - q_ball[k + 200]).max() > 1e-4
+
+
+def test_the_kick_is_read_back_from_a_recorded_run(params):
+    """kick_step_of applies Ball.reached to recorded samples (the graph's summary): the toe, 5 cm up,
+    moving 1 cm a step from x = 0.405 m at step 1, passes a ball at 0.5 m at step 11 (0.505 m); samples
+    with a gap are refused."""
+    from scbw_body.body_model import initial_state
+
+    b = params.with_values({"ball.enabled": True, "ball.x": 0.5})
+    kin = PlanarKinematics(from_params(b))
+    q0 = initial_state(b, kin)[0]
+    toe0 = kin.contact_points(np.zeros(9), np.zeros(9))[0][RIGHT_TOE]
+    q = [q0]
+    for k in range(1, 21):
+        qk = np.zeros(9)
+        qk[0], qk[1] = 0.405 + 0.01 * (k - 1) - toe0[0], 0.05 - toe0[1]
+        q.append(qk)
+    q = np.array(q)
+    assert kick_step_of(b, q, np.arange(21)) == 11
+    assert kick_step_of(params, q, np.arange(21)) is None                   # no ball in the scenario
+    with pytest.raises(ValueError, match="without a gap"):
+        kick_step_of(b, np.delete(q, 5, axis=0), np.delete(np.arange(21), 5))

@@ -352,10 +352,15 @@ def test_a_run_with_a_voluntary_pulse_gets_the_stick_figure_around_it(tmp_path):
 
 def test_figures_name_fig_7_for_bent_walking(normal_walking):
     """The figures mirror Fig. 4's panels for normal walking and Fig. 7's for forward bent walking (a
-    trunk reference leaning forward, App. C.2)."""
+    trunk reference leaning forward at the run's end, App. C.2, from the scenario or a change)."""
     from types import SimpleNamespace
     from scbw_bringup.report import _paper_fig
     from scbw_core.params import load_scenario
 
-    assert _paper_fig(SimpleNamespace(params=normal_walking), "4a", "7a") == "Fig. 4a"
-    assert _paper_fig(SimpleNamespace(params=load_scenario("bent_walking")), "4a", "7a") == "Fig. 7a"
+    run = lambda params, changes=(): SimpleNamespace(params=params, changes=list(changes))
+    assert _paper_fig(run(normal_walking), "4a", "7a") == "Fig. 4a"
+    assert _paper_fig(run(load_scenario("bent_walking")), "4a", "7a") == "Fig. 7a"
+    bend = {"vestibulospinal.theta_tr_ref": 0.7}                          # `scbw run --change 8 ...` at step 16000
+    assert _paper_fig(run(normal_walking, [(16000, bend)]), "4a", "7a") == "Fig. 7a"
+    back = [(20000, {"vestibulospinal.theta_tr_ref": 0.0}), (16000, bend)]  # the last in time counts
+    assert _paper_fig(run(normal_walking, back), "4a", "7a") == "Fig. 4a"

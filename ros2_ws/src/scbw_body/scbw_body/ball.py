@@ -63,9 +63,10 @@ class Ball:
 def kick_step_of(params, q, steps) -> int | None:
     """The first step of the kick in a recorded run: Ball.reached, the rule the body applies as it
     steps, read over the run's configurations q (n, 9) at steps (n,) (its /scbw/body_state, e.g. a
-    graph run's, whose body node keeps the Ball to itself; each sample the state after its step),
-    from Appendix C's initial state as the body starts. None when the ball is off or the toe never
-    met it."""
+    graph run's, whose body node keeps the Ball to itself; sample k is the state at t = k dt, read
+    before step k), from Appendix C's initial state as the body starts. The samples must run from
+    step 0 without a gap (a ValueError says so otherwise: a gap could hide the crossing). None when
+    the ball is off or the toe never met it."""
     from .anthropometry import from_params
     from .body_model import initial_state, obstacle_boxes
     from .ground import ground_height
@@ -73,6 +74,9 @@ def kick_step_of(params, q, steps) -> int | None:
 
     if not params.ball.enabled:
         return None
+    steps = np.asarray(steps)
+    if len(steps) and (steps[0] != 0 or np.any(np.diff(steps) != 1)):
+        raise ValueError("the recorded body state does not run from step 0 without a gap: the kick cannot be read")
     kin = PlanarKinematics(from_params(params))
     boxes = obstacle_boxes(params)
     ball = Ball(params, kin, initial_state(params, kin)[0])

@@ -26,6 +26,7 @@ from .anthropometry import Anthropometry
 X, Z, PITCH = 0, 1, 2
 HIP, KNEE, ANKLE = 0, 1, 2          # offsets inside a leg's block of q
 LEG_BASE = (3, 6)                   # first q index of the right and left leg
+STICK_KNEE = (2, 6)                 # joint_positions: index of each leg's knee; its ankle, heel and toe follow
 N_Q = 9
 LEGS = ("right", "left")
 JOINTS = ("ankle", "knee", "hip")   # the paper's order of per-leg joint vectors
@@ -135,7 +136,7 @@ class PlanarKinematics:
         return pos, vel, lev
 
     def joint_positions(self, q) -> list[tuple[float, float]]:
-        """Stick-figure points: trunk top, hip, then knee, ankle, heel, toe of each leg."""
+        """Stick-figure points: trunk top, hip, then knee, ankle, heel, toe of each leg (from STICK_KNEE[leg])."""
         a = self.anth
         L = a.trunk.length
         pts = [(q[X] + L * math.sin(q[PITCH]), q[Z] + L * math.cos(q[PITCH])), (q[X], q[Z])]

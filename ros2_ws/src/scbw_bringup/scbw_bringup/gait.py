@@ -88,11 +88,15 @@ def hip_over_stance_ankle(kin, q: np.ndarray, R_t: np.ndarray) -> float | None:
     Section 3.2.3 says that in bent walking "the hip is displaced backwards compared with its
     position of normal walking". kin: the body's PlanarKinematics; R_t: (n, 2) foot contact
     [right, left] of Eq. 12. None without single support."""
+    from scbw_body.kinematics import STICK_KNEE, X
+
+    if len(q) != len(R_t):
+        raise ValueError(f"hip_over_stance_ankle: {len(q)} configurations but {len(R_t)} contact samples")
     ahead = []
     for leg, other in ((0, 1), (1, 0)):
         single = np.flatnonzero((R_t[:, leg] > 0) & (R_t[:, other] == 0))
-        ankle = 3 + 4 * leg                 # joint_positions: trunk top, hip, then knee, ankle, heel, toe per leg
-        ahead += [q[i, 0] - kin.joint_positions(q[i])[ankle][0] for i in single]
+        ankle = STICK_KNEE[leg] + 1
+        ahead += [q[i, X] - kin.joint_positions(q[i])[ankle][X] for i in single]
     return float(np.mean(ahead)) if ahead else None
 
 

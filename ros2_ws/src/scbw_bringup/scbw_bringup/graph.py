@@ -101,8 +101,12 @@ def run_graph(scenario: str, params, duration: float, out: Path, progress: bool 
         summary = run_summary(params.scenario_name, b["dt"], b["q"], b["grf_y"], fell, fall_time, diverged, stepping)
         if params.ball.enabled:      # Section 3.2.1's ball (C29): when the right toe kicked it, as headless
             from scbw_body.ball import kick_step_of
-            kick = kick_step_of(params, b["q"], b["step"])
-            summary["ball_kick_s"] = None if kick is None else kick * b["dt"]
+            try:
+                kick = kick_step_of(params, b["q"], b["step"])
+                summary["ball_kick_s"] = None if kick is None else kick * b["dt"]
+            except ValueError as exc:
+                summary["ball_kick_s"] = None
+                print(f"scbw: ball_kick_s unknown: {exc}", file=sys.stderr)
         summary["wall_time_with_startup_s"] = wall
         summary["recording"] = str(out)
         summary["node_exit_codes"] = codes

@@ -507,7 +507,7 @@ def _plt():
 
 def _stick(ax, run: Run, a: int, b: int, legs=(0, 1), color_override=None, every_s=0.05, dy=0.0):
     from scbw_body.anthropometry import from_params
-    from scbw_body.kinematics import PlanarKinematics
+    from scbw_body.kinematics import STICK_KNEE, PlanarKinematics
     kin = PlanarKinematics(from_params(run.params))
     step = max(1, int(round(every_s / run.dt)))
     for k in range(a, b + 1, step):
@@ -515,17 +515,28 @@ def _stick(ax, run: Run, a: int, b: int, legs=(0, 1), color_override=None, every
         if color_override is None:
             ax.plot([p[0][0], p[1][0]], [p[0][1] + dy, p[1][1] + dy], color="0.3", lw=0.7)
         for leg in legs:
-            o = 2 + 4 * leg
+            o = STICK_KNEE[leg]
             pts = [p[1], p[o], p[o + 1], p[o + 2], p[o + 3], p[o + 1]]
             xs, zs = zip(*pts)
             c = color_override or ("tab:red" if leg == 0 else "tab:blue")
             ax.plot(xs, np.array(zs) + dy, color=c, lw=0.7)
 
 
+BENT_TRUNK_REF = 0.0      # rad: a run whose trunk reference (Eq. 24) ends above this is forward bent walking
+
+
+def trunk_reference_at_end(run: Run) -> float:
+    """theta_tr,ref of Eq. 24 (rad) in force at the run's end: the scenario's, or the last `--change` of it."""
+    ref = run.params.vestibulospinal.theta_tr_ref
+    for _, values in sorted(run.changes, key=lambda c: c[0]):
+        ref = values.get("vestibulospinal.theta_tr_ref", ref)
+    return float(ref)
+
+
 def _paper_fig(run: Run, normal: str, bent: str) -> str:
     """The paper's figure a plot mirrors: Fig. 4's panel for normal walking, Fig. 7's for forward bent
-    walking (a run whose trunk reference theta_tr,ref of Eq. 24 leans forward, as Appendix C.2's)."""
-    return f"Fig. {bent}" if run.params.vestibulospinal.theta_tr_ref > 0 else f"Fig. {normal}"
+    walking (a run whose trunk reference leans forward at its end, as Appendix C.2's 0.7 rad)."""
+    return f"Fig. {bent}" if trunk_reference_at_end(run) > BENT_TRUNK_REF else f"Fig. {normal}"
 
 
 def fig_stick(run: Run, cyc, out: Path, other: Run | None = None) -> Path:
@@ -662,7 +673,7 @@ def fig_activations(run: Run, cyc, speed: str, out: Path) -> Path | None:
             ax.legend(loc="upper right", fontsize=6)
     axs[-1].set_xlabel("gait cycle (%), right leg")
     fig.suptitle("Muscle activations (each scaled to its peak) beside normal on/off timing (grey bars)\n"
-                 f"and EMG envelopes where they exist ({_paper_fig(run, '4d', '7c')}; the EMG is of normal walking)")
+                 f"and EMG envelopes where they exist ({_paper_fig(run, '4d', '7c; the EMG is of normal walking')})")
     return _save(fig, out / "activations.png")
 
 

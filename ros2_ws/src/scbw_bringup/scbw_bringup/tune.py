@@ -35,14 +35,14 @@ def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
     trunk_excess = mean |trunk pitch - theta_tr,ref| beyond TRUNK_PITCH_MAX (rad): the lean away from
     the vestibulospinal reference of Eq. 24 (upright in normal walking, 0.7 rad in bent walking, App. C.2),
     ankle_at_limit = fraction of leg samples with the ankle within LIMIT_MARGIN of a limit of A1."""
-    from scbw_body.kinematics import leg_angles
+    from scbw_body.kinematics import PITCH, leg_angles
     from scbw_body.ground import contact_signal
 
     theta = leg_angles(q)
     stance = contact_signal(grf_y[:, 0::2], grf_y[:, 1::2]) > 0.0
     flex = np.clip(-theta[..., 1] - KNEE_STANCE_MAX, 0.0, None)
     knee_excess = float(flex[stance].mean()) if stance.any() else 0.0
-    away = np.abs(q[:, 2] - params.vestibulospinal.theta_tr_ref)
+    away = np.abs(q[:, PITCH] - params.vestibulospinal.theta_tr_ref)
     trunk_excess = float(np.clip(away - TRUNK_PITCH_MAX, 0.0, None).mean())
     lim = params.ankle_limit
     ankle = theta[..., 0]

@@ -46,7 +46,9 @@ def test_a_sweep_runs_what_scbw_run_runs_and_tells_a_fall(normal_walking):
     assert feats["means"]["swing_knee_flexion_rad"] > gf.SWING_KNEE_MIN and feats["means"]["vgrf_peaks"] >= 1
     met = features_met(rows[0]["runs"][0])
     assert met == sum(v == 1.0 for v in feats["fraction_of_strides_with"].values()) >= 1
-    assert format_row(rows[0]).endswith(f"m/s {met}/5") and "/5" not in format_row(rows[1])   # the fall has none
+    trunk = rows[0]["runs"][0]["trunk_pitch_deg"]
+    assert format_row(rows[0]).endswith(f"m/s {met}/5 trunk {trunk:.1f} deg") and 0.0 < trunk < 20.0
+    assert "/5" not in format_row(rows[1])                                                      # the fall has none
     changed = rows[1]["runs"][0]
     assert changed["fell"] and changed["fall_time_s"] < 3.0
 

@@ -37,8 +37,8 @@ from .headless import Simulation
 from .run import summary_of
 from .tune import _current, perturbed_starts, unit_coordinates
 
-SUMMARY_KEYS = ("fell", "fall_time_s", "distance_m", "mean_speed_mps", "stride_period_s", "limit_cycle_rms_deg",
-                "strikes_alternate")
+SUMMARY_KEYS = ("fell", "fall_time_s", "distance_m", "mean_speed_mps", "trunk_pitch_deg", "stride_period_s",
+                "limit_cycle_rms_deg", "strikes_alternate")
 
 
 def parse_spec(text: str, origin: str = "sweep") -> tuple[str, list[float]]:
@@ -161,9 +161,10 @@ def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float,
 
 
 def format_row(row: dict, label: str | None = None) -> str:
-    """'KEY=V ...: ok 1.86 m/s 1/5 | fell 5.3 s (0.70 m/s) | ...'; k/5: the Section 3.1 features
-    that each of a walk's last three right strides has (features_met). label replaces the list of
-    changes (a random draw changes every [free] value; they are in the JSON)."""
+    """'KEY=V ...: ok 1.86 m/s 1/5 trunk 12.6 deg | fell 5.3 s (0.70 m/s) | ...'; k/5: the Section 3.1
+    features that each of a walk's last three right strides has (features_met); trunk: its mean lean
+    (trunk_pitch_deg). label replaces the list of changes (a random draw changes every [free] value;
+    they are in the JSON)."""
     what = label or " ".join(f"{k}={v:g}" for k, v in row["changes"].items()) or "(scenario as it is)"
     runs = []
     for s in row["runs"]:
@@ -172,7 +173,7 @@ def format_row(row: dict, label: str | None = None) -> str:
         met = features_met(s)
         rms = s["limit_cycle_rms_deg"]
         runs.append(f"fell {s['fall_time_s']:.1f} s ({speed})" if s["fell"]
-                    else f"ok {speed} {'-' if met is None else met}/{len(gf.FEATURES)}"
+                    else f"ok {speed} {'-' if met is None else met}/{len(gf.FEATURES)} trunk {s['trunk_pitch_deg']:.1f} deg"
                          + ("" if label is None or rms is None else f" rms {rms:.1f} deg"))
     return f"{what}: " + " | ".join(runs)
 

@@ -26,6 +26,8 @@ def measured(params) -> dict:
     n0 = int(round(STEADY_FROM_S / sim.dt))
     R_t = contact_signal(a["grf_y"][:, 0::2], a["grf_y"][:, 1::2])
     s["hip_ahead_m"] = gait.hip_over_stance_ankle(sim.body.kin, a["q"][n0:], R_t[n0:])
+    s["hip_ahead_by_leg_m"] = [gait.hip_over_stance_ankle(sim.body.kin, a["q"][n0:], R_t[n0:], legs=(leg,))
+                               for leg in (0, 1)]
     weight = sim.body.anth.total_mass * params.simulation.gravity
     strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], weight, sim.dt, last=5)
     s["propulsion_bw"] = float(np.mean([f["propulsion_bw"] for f in strides]))
@@ -61,4 +63,6 @@ def test_the_hip_stays_further_back_and_propulsion_is_smaller(bent, normal):
     """Over single support the hip lies 3.5 cm ahead of the stance ankle, against normal walking's 9.0 cm; the
     mean horizontal force of late stance (the propulsion, BW) is about nil, against normal walking's 0.047."""
     assert bent["hip_ahead_m"] < normal["hip_ahead_m"] - 0.04
+    right, left = bent["hip_ahead_by_leg_m"]
+    assert abs(right - left) < 0.02                     # on both legs alike: not a limp (search 7's fit limps)
     assert bent["propulsion_bw"] < 0.5 * normal["propulsion_bw"]

@@ -74,6 +74,7 @@ def test_hip_over_stance_ankle_is_the_stance_legs_lean(params):
     alone = np.tile([1.0, 0.0], (10, 1))
     assert gait.hip_over_stance_ankle(kin, q, alone) == pytest.approx((kin.L_th + kin.L_sh) * np.sin(0.1))
     assert gait.hip_over_stance_ankle(kin, q, np.ones((10, 2))) is None          # double support only
+    assert gait.hip_over_stance_ankle(kin, q, alone, legs=(1,)) is None          # the left leg never stands alone
 
 
 def test_a_heel_strike_is_the_first_heel_contact_after_a_swing():

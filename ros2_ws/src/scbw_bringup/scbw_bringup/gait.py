@@ -83,18 +83,18 @@ def flight_fraction(R_t: np.ndarray) -> float:
     return float(np.mean(~R[:, 0] & ~R[:, 1])) if len(R) else 0.0
 
 
-def hip_over_stance_ankle(kin, q: np.ndarray, R_t: np.ndarray) -> float | None:
-    """How far the hip lies ahead of the stance leg's ankle (m, mean over single support, both legs):
-    Section 3.2.3 says that in bent walking "the hip is displaced backwards compared with its
-    position of normal walking". kin: the body's PlanarKinematics; R_t: (n, 2) foot contact
-    [right, left] of Eq. 12. None without single support."""
+def hip_over_stance_ankle(kin, q: np.ndarray, R_t: np.ndarray, legs=(0, 1)) -> float | None:
+    """How far the hip lies ahead of the stance leg's ankle (m, mean over single support on `legs`,
+    0 right, 1 left): Section 3.2.3 says that in bent walking "the hip is displaced backwards
+    compared with its position of normal walking"; the two legs apart tell a limp. kin: the body's
+    PlanarKinematics; R_t: (n, 2) foot contact [right, left] of Eq. 12. None without single support."""
     from scbw_body.kinematics import STICK_KNEE, X
 
     if len(q) != len(R_t):
         raise ValueError(f"hip_over_stance_ankle: {len(q)} configurations but {len(R_t)} contact samples")
     ahead = []
-    for leg, other in ((0, 1), (1, 0)):
-        single = np.flatnonzero((R_t[:, leg] > 0) & (R_t[:, other] == 0))
+    for leg in legs:
+        single = np.flatnonzero((R_t[:, leg] > 0) & (R_t[:, 1 - leg] == 0))
         ankle = STICK_KNEE[leg] + 1
         ahead += [q[i, X] - kin.joint_positions(q[i])[ankle][X] for i in single]
     return float(np.mean(ahead)) if ahead else None

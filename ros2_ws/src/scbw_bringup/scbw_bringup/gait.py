@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scbw_body.kinematics import PITCH
+from scbw_body.kinematics import PITCH, STICK_KNEE, X
 
 # A heel strike is the heel's first contact (F_gy^heel > 0 rising) once the foot has swung: been off the
 # ground (R_t of Eq. 12 at 0) for at least this long in all since the last strike, with no contact of that
@@ -88,8 +88,6 @@ def hip_over_stance_ankle(kin, q: np.ndarray, R_t: np.ndarray, legs=(0, 1)) -> f
     0 right, 1 left): Section 3.2.3 says that in bent walking "the hip is displaced backwards
     compared with its position of normal walking"; the two legs apart tell a limp. kin: the body's
     PlanarKinematics; R_t: (n, 2) foot contact [right, left] of Eq. 12. None without single support."""
-    from scbw_body.kinematics import STICK_KNEE, X
-
     if len(q) != len(R_t):
         raise ValueError(f"hip_over_stance_ankle: {len(q)} configurations but {len(R_t)} contact samples")
     ahead = []

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from scbw_body.kinematics import STICK_KNEE
+
 LOADING_FRACTION = 0.10     # of the stride from heel strike: loading response (normative: to contralateral toe-off, ~10 %)
 FIRST_CONTACT_S = 0.02      # s from heel strike over which the heel's share of the first load is taken
 MIN_LOAD_BW = 0.05          # below this vertical load (body weights) the reaction's line is not drawn: Fx/Fy is noise
@@ -36,7 +38,7 @@ def knee_loading(kin, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: n
             total = float(fy.sum())
             if total < MIN_LOAD_BW * weight:
                 continue
-            knee = kin.joint_positions(q[k])[2]                   # the right knee (x, z)
+            knee = kin.joint_positions(q[k])[STICK_KNEE[0]]       # the right knee (x, z)
             pos, _, _ = kin.contact_points(q[k], qd[k])          # [R heel, R toe, L heel, L toe]
             x_cop = float(pos[0:2, 0] @ fy) / total
             z_cop = float(pos[0:2, 1] @ fy) / total

@@ -562,6 +562,38 @@ def test_the_loading_response_term_prices_the_knee_from_heel_strike_to_its_flexi
     assert cost - base == pytest.approx(100.0 * s["loading_response"][key])
 
 
+def test_the_symmetry_term_prices_a_limp():
+    """symmetry_terms: |hip over the right stance ankle - hip over the left| (m) over the single support of the
+    run's second half. Made-up samples: in the second half the right leg stands alone pitched 0.1 rad (upper end
+    ahead) and the left alone pitched -0.05 rad, so the hip lies (L_th + L_sh) sin 0.1 ahead of the one ankle
+    and (L_th + L_sh) sin 0.05 behind the other; what the first half does (legs alike) does not count. A second
+    half where the left leg never stands alone, or a fall, misses it by NO_STRIDE_MISS. evaluate prices it by
+    symmetry_weight; bent walking's two legs agree to 2 cm (tests/test_bent_walking.py)."""
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics, q_from_leg_angles
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, symmetry_terms
+
+    p = load_scenario("normal_walking")
+    kin = PlanarKinematics(from_params(p))
+    pose = {leg: q_from_leg_angles(0.0, 0.9, 0.0, [[0.0, 0.0, -pitch], [0.3, -0.8, 0.5]] if leg == 0
+                                   else [[0.3, -0.8, 0.5], [0.0, 0.0, -pitch]])
+            for leg, pitch in ((0, 0.1), (1, -0.05))}
+    alone = {0: [500.0, 0.0, 0.0, 0.0], 1: [0.0, 0.0, 500.0, 0.0]}       # [R heel, R toe, L heel, L toe] (N)
+    legs = [0] * 15 + [1] * 15 + [0] * 15 + [1] * 15           # the first half alike, the second half limps
+    q = np.array([pose[leg] if i >= 30 else pose[0] for i, leg in enumerate(legs)])
+    grf_y = np.array([alone[leg] for leg in legs])
+    L = kin.L_th + kin.L_sh
+    assert symmetry_terms(kin, q, grf_y)["hip_asymmetry_m"] == pytest.approx(L * (np.sin(0.1) + np.sin(0.05)))
+    right_only = np.array([alone[0]] * 60)
+    assert symmetry_terms(kin, q, right_only) == symmetry_terms(kin, q, grf_y, fell=True) \
+        == {"hip_asymmetry_m": NO_STRIDE_MISS}
+    bent = load_scenario("bent_walking")
+    base, _ = evaluate(bent, 6.0, 1.5, rms_weight=0.0)
+    cost, s = evaluate(bent, 6.0, 1.5, rms_weight=0.0, symmetry_weight=100.0)
+    assert 0.0 < s["symmetry"]["hip_asymmetry_m"] < 0.05
+    assert cost - base == pytest.approx(100.0 * s["symmetry"]["hip_asymmetry_m"])
+
+
 def test_the_strike_knee_term_prices_a_knee_that_lands_straight():
     """strike_knee_terms: how far the right knee's flexion at heel strike lies outside the normative band at 0 %
     of the cycle (5.6 to 11.2 deg at free speed), mean of the strides given. normal_walking_d3's knee reaches its

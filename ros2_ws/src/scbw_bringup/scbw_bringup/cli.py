@@ -95,6 +95,10 @@ TUNE_TERM_WEIGHTS = (
      "weight of the loading-response term (rad by which the right knee's flexion lies outside the normative "
      "band from heel strike to the end of loading response, 12 %% of the cycle at free speed, mean of the "
      "last three strides; a fall misses it by 1); 0 = off"),
+    ("--symmetry-weight", 0.0,
+     "weight of the symmetry term (m by which the hip's mean place over the stance ankle in single support "
+     "differs between the right and the left leg, over the run's second half: a limp; a fall misses it by 1); "
+     "0 = off"),
     ("--flight-weight", 100.0,
      "cost of the fraction of the run's time with both feet off the ground (a flight phase: running or "
      "bouncing, not walking); default 100, as tuning stages 1-79 ran, so 0.5 %% of the time in flight costs 0.5"),

@@ -318,6 +318,27 @@ def support_terms(params: Params, grf_y: np.ndarray, weight: float, strides: lis
     return {"support_shortfall_bw": float(np.mean(np.maximum(floor - np.array(least), 0.0)))}
 
 
+def symmetry_terms(kin, q: np.ndarray, grf_y: np.ndarray, fell: bool = False) -> dict:
+    """How much the body limps (bent walking's search 7, docs/MODEL.md "Bent-walking searches": its fit
+    leans 39 deg but its hip lies 13.8 cm behind the right stance ankle and 18.4 cm ahead of the left):
+    hip_asymmetry_m = |hip over the right stance ankle - hip over the left| (m), each gait.hip_over_stance_ankle
+    over the single support of the run's second half (the walk has formed; tests/test_bent_walking.py reads the
+    same from 10 s of 20). 0 for legs that carry the body alike. A run that falls, or in whose second half a leg
+    never stands alone, misses it by NO_STRIDE_MISS (1 m, more than any limp). kin: the body's PlanarKinematics;
+    grf_y: (n, 4) vertical reactions of [R heel, R toe, L heel, L toe] (N)."""
+    from scbw_body.ground import contact_signal
+    from .gait import hip_over_stance_ankle
+
+    if fell:
+        return {"hip_asymmetry_m": NO_STRIDE_MISS}
+    n0 = len(q) // 2
+    R_t = contact_signal(grf_y[n0:, 0::2], grf_y[n0:, 1::2])
+    ahead = [hip_over_stance_ankle(kin, q[n0:], R_t, legs=(leg,)) for leg in (0, 1)]
+    if None in ahead:
+        return {"hip_asymmetry_m": NO_STRIDE_MISS}
+    return {"hip_asymmetry_m": abs(ahead[0] - ahead[1])}
+
+
 def whip_terms(params: Params, strides: list[dict], target_speed: float, fell: bool = False) -> dict:
     """How much faster than a human's the swing knee extends into the strike (docs/MODEL.md, Findings:
     "The swing knee whips": normal_walking_d3's knee extends three times as fast as the normative one's, into its
@@ -436,7 +457,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
              loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
              strike_knee_weight: float = 0.0, support_weight: float = 0.0, flight_weight: float = 100.0,
-             loading_response_weight: float = 0.0,
+             loading_response_weight: float = 0.0, symmetry_weight: float = 0.0,
              falls_miss_features: bool = False) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
@@ -474,6 +495,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
            of the right stride, below the least a human's stance leg carries)
          + loading_response_weight x loading_response_terms (rad by which the right knee lies outside the
            normative band from heel strike to the end of loading response)
+         + symmetry_weight x symmetry_terms (m by which the hip's place over the stance ankle differs between
+           the legs: a limp)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -536,6 +559,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["support"] = support_terms(params, a["grf_y"], sim.weight, right, target_speed, s["fell"])
         if loading_response_weight:
             s["loading_response"] = loading_response_terms(params, a["q"], right, target_speed, s["fell"])
+        if symmetry_weight:
+            s["symmetry"] = symmetry_terms(sim.body.kin, a["q"], a["grf_y"], s["fell"])
     finally:
         sim.close()
     t_end = s["fall_time_s"] if s["fell"] else duration
@@ -550,7 +575,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
               ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight),
               ("lock", lock_weight), ("loading", loading_weight), ("landing", landing_weight),
               ("whip", whip_weight), ("strike_knee", strike_knee_weight), ("support", support_weight),
-              ("loading_response", loading_response_weight))
+              ("loading_response", loading_response_weight), ("symmetry", symmetry_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

@@ -594,6 +594,21 @@ def test_the_symmetry_term_prices_a_limp():
     assert cost - base == pytest.approx(100.0 * s["symmetry"]["hip_asymmetry_m"])
 
 
+def test_feature_strides_reads_more_of_the_walk():
+    """evaluate(feature_strides=N): the stride-based terms read the last N right strides (3 unless given).
+    Stage 96's fit has the push-off valley on its last three right strides at 20 s, but not on all of the ten
+    before (80 % of its last 30 at 30 s): read over ten, the count term finds it missing on some."""
+    from scbw_bringup.tune import FEATURE_STRIDES, evaluate
+
+    p = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_96_fit.toml"))
+    assert FEATURE_STRIDES == 3
+    _, three = evaluate(p, 20.0, 1.2, rms_weight=0.0, count_weight=1.0)
+    _, ten = evaluate(p, 20.0, 1.2, rms_weight=0.0, count_weight=1.0, feature_strides=10)
+    assert three["counts"]["push_off_valley"] == 0.0
+    assert 0.0 < ten["counts"]["push_off_valley"] < 1.0
+    assert ten["counts"]["swing_knee"] == 0.0
+
+
 def test_the_strike_knee_term_prices_a_knee_that_lands_straight():
     """strike_knee_terms: how far the right knee's flexion at heel strike lies outside the normative band at 0 %
     of the cycle (5.6 to 11.2 deg at free speed), mean of the strides given. normal_walking_d3's knee reaches its

@@ -242,6 +242,10 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--falls-miss-features", action="store_true",
                       help="a run that falls misses each gait-feature term by 1 (as a run without a stride), so "
                            "the strides before a fall earn nothing; off by default, as tuning stages 1-42 ran")
+    tune.add_argument("--feature-strides", type=positive_int, default=None, metavar="N",
+                      help="the last N right strides the feature, strike, propulsion-timing, valley, count, knee "
+                           "and whip terms read (default 3, as tuning stages 1-97 ran); more prices a feature that "
+                           "comes and goes over the walk")
     tune.add_argument("--start-perturbation", type=non_negative_float, default=0.0, metavar="RAD",
                       help="also run every candidate from three starts with one hip angle changed (right hip +RAD "
                            "and -RAD, left hip +RAD); "
@@ -471,7 +475,7 @@ def cmd_tune(args) -> int:
         raise ParamError(f"--timing-weight: {args.scenario} turns on the phase reset (pattern_generator."
                          "reset_on_contact, addition A2); the timing term measures strikes against the "
                          "free-running pattern generator and means nothing then")
-    from .tune import best_scenario_path, tune
+    from .tune import FEATURE_STRIDES, best_scenario_path, tune
     if args.out.suffix == ".toml":
         raise ParamError(f"--out {args.out}: give a .json name; the best candidate's scenario is written beside it "
                          "with .toml")
@@ -485,7 +489,7 @@ def cmd_tune(args) -> int:
                 args.target_speed, args.out, workers=args.workers,
                 dt_halving=args.dt_halving, start_perturbation=args.start_perturbation,
                 speed_weight=args.speed_weight, falls_miss_features=args.falls_miss_features,
-                loop_all_starts=args.loop_all_starts, **weights)
+                feature_strides=args.feature_strides or FEATURE_STRIDES, loop_all_starts=args.loop_all_starts, **weights)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

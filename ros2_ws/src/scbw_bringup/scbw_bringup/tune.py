@@ -24,6 +24,7 @@ LIMIT_MARGIN = 0.035         # rad: within 2 deg of the ankle range limit (A1) c
 DIVERGED_PENALTY = 1e4       # added to the cost a run that blew up numerically has as a fall: it ranks below that fall
 BROKEN_COST = 1e6            # a candidate whose cost cannot be computed (an exception, a NaN): below every run
 RMS_CAP_DEG = 30.0           # deg: the limit-cycle RMS counts up to this (a gait with no repeating stride)
+FEATURE_STRIDES = 3          # the last right strides the stride-based terms read, unless the search says (--feature-strides)
 NO_STRIDE_MISS = 1.0         # each feature and normative term of a run without a complete right stride
 LOOP_TEST_S = 15.0           # s: the ablation runs of loop_terms (tests/test_gait.py's walk)
 LOOP_KEYS = ("cerebrocerebellum.output_scale", "vestibulospinal.output_scale")   # u_d, u_ves (Eq. 25)
@@ -458,7 +459,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
              strike_knee_weight: float = 0.0, support_weight: float = 0.0, flight_weight: float = 100.0,
              loading_response_weight: float = 0.0, symmetry_weight: float = 0.0,
-             falls_miss_features: bool = False) -> tuple[float, dict]:
+             falls_miss_features: bool = False, feature_strides: int = FEATURE_STRIDES) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -498,7 +499,9 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + symmetry_weight x symmetry_terms (m by which the hip's place over the stance ankle differs between
            the legs: a limp)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
-    With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
+    The feature, strike, propulsion-timing, valley, count, knee and whip terms read the last feature_strides right
+    strides (FEATURE_STRIDES, 3, as stages 1-97 ran; more prices a feature that comes and goes over the walk,
+    stage 96's fit). With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
     good-looking strides can cost less than a walk that misses a feature by much).
     A run that blew up numerically (docs/MODEL.md, C18) is priced as the fall it also is, plus
@@ -524,7 +527,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if any((feature_weight, strike_weight, propulsion_timing_weight, valley_weight, count_weight,
                 knee_weight, whip_weight)):   # the terms of the last three right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
-                                      kinematics=sim.body.kin, q=a["q"], qd=a["qd"])
+                                      last=feature_strides, kinematics=sim.body.kin, q=a["q"], qd=a["qd"])
         if feature_weight:
             s["features"] = feature_terms(strides, falls_miss_features and s["fell"])
         if normative_weight:

@@ -566,7 +566,8 @@ def test_the_symmetry_term_prices_a_limp():
     """symmetry_terms: |hip over the right stance ankle - hip over the left| (m) over the single support of the
     run's second half. Made-up samples: in the second half the right leg stands alone pitched 0.1 rad (upper end
     ahead) and the left alone pitched -0.05 rad, so the hip lies (L_th + L_sh) sin 0.1 ahead of the one ankle
-    and (L_th + L_sh) sin 0.05 behind the other; what the first half does (legs alike) does not count. A second
+    and (L_th + L_sh) sin 0.05 behind the other; the first half (one pose throughout, whichever leg stands) does
+    not count. A second
     half where the left leg never stands alone, or a fall, misses it by NO_STRIDE_MISS. evaluate prices it by
     symmetry_weight; bent walking's two legs agree to 2 cm (tests/test_bent_walking.py)."""
     from scbw_body.anthropometry import from_params

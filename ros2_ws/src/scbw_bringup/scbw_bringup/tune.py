@@ -112,7 +112,7 @@ def feature_terms(strides: list[dict], fell: bool = False) -> dict:
 
 def count_terms(strides: list[dict], fell: bool = False) -> dict:
     """Which of the paper's Section 3.1 gait features a run lacks, as acceptance 2 counts them
-    (gait_features.feature_checks): per feature, the fraction of its last three right strides
+    (gait_features.feature_checks): per feature, the fraction of the strides given (the last three, or evaluate's feature_strides)
     (strides: gait_features.run_features of the run) that fail the check, 0 to 1. The feature term
     (feature_terms) adds up misses in BW, rad and stride fractions, so a search can trade a feature
     it has for a smaller miss of another (docs/MODEL.md, Tuning: stage 44 gave up the two
@@ -156,7 +156,7 @@ def lock_terms(params: Params, q: np.ndarray, qd: np.ndarray, grf_y: np.ndarray,
     from scbw_body.knee_lock import knee_lock_torque
     from . import gait_features as gf
 
-    strides = gf.right_strides(grf_y, params.simulation.dt, 3)
+    strides = gf.right_strides(grf_y, params.simulation.dt, FEATURE_STRIDES)
     if fell or not strides:
         return {"knee_lock_load": NO_STRIDE_MISS}
     k = params.knee_lock
@@ -414,7 +414,7 @@ def normative_terms(params: Params, a: dict, weight: float, target_speed: float)
     from . import gait_features as gf
     from .report import JOINTS, clinical_angles, leg_length, mean_cycle, normative_band, normative_joint, speed_class
 
-    strides = gf.right_strides(a["grf_y"], params.simulation.dt, 3)
+    strides = gf.right_strides(a["grf_y"], params.simulation.dt, FEATURE_STRIDES)
     if not strides:
         return {"grf_bw": NO_STRIDE_MISS, "joints_rad": NO_STRIDE_MISS}
     speed = speed_class(target_speed, leg_length(params))
@@ -525,7 +525,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
         if any((feature_weight, strike_weight, propulsion_timing_weight, valley_weight, count_weight,
-                knee_weight, whip_weight)):   # the terms of the last three right strides, measured once
+                knee_weight, whip_weight)):   # the terms of the last feature_strides right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                       last=feature_strides, kinematics=sim.body.kin, q=a["q"], qd=a["qd"])
         if feature_weight:
@@ -547,8 +547,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if whip_weight:
             s["whip"] = whip_terms(params, strides, target_speed, s["fell"])
         if loading_weight or landing_weight or strike_knee_weight or support_weight or loading_response_weight:
-            # the last three right strides, found once
-            right = gf.right_strides(a["grf_y"], sim.dt, 3)
+            # the last FEATURE_STRIDES right strides, found once (these terms do not take feature_strides)
+            right = gf.right_strides(a["grf_y"], sim.dt, FEATURE_STRIDES)
         if loading_weight or landing_weight:   # how the stance knee is loaded, measured once for both terms
             loading = kl.knee_loading(sim.body.kin, a["q"], a["qd"], a["grf_x"], a["grf_y"], sim.weight,
                                       right) if right else None

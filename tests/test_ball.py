@@ -63,17 +63,38 @@ def test_the_kick_instant_does_not_depend_on_where_a_run_is_cut():
     assert all(np.array_equal(out[0][1], q) for _, q in out)
 
 
-def test_a_kick_pulse_lets_the_walk_kick_the_ball_and_go_on_while_walking_into_it_falls():
+def toe_at_the_kick(scenario, pulse: bool, until: float = 11.0):
+    """(kick time s, right toe height m, right toe speed m/s) where the toe meets the ball of `scenario`,
+    with or without the kick preset from 10 s."""
+    from scbw_bringup.headless import Simulation
+    from scbw_bringup.run import add_preset_pulse
+    sim = Simulation(scenario, keep_muscles=False)
+    sim.run(10.0)
+    if pulse:
+        add_preset_pulse(sim, "kick")
+    sim.run(until - 10.0)
+    a, k = sim.rec.arrays(), sim.body.ball.kick_step
+    pos, vel, _ = sim.body.kin.contact_points(a["q"][k], a["qd"][k])
+    sim.close()
+    return k * scenario.simulation.dt, pos[RIGHT_TOE, 1], float(np.linalg.norm(vel[RIGHT_TOE]))
+
+
+def test_a_kick_pulse_meets_the_ball_higher_and_faster_and_the_walk_goes_on():
     """scenarios/kick.toml, the ball where the right toe swings at 10.5 s: with the kick pulse from
-    10 s the toe reaches it fast and high and the walk takes the 90-N reaction and comes back to its
-    limit cycle; without the pulse the ordinary swing meets it, and the body falls."""
+    10 s the toe reaches it faster and higher than the ordinary swing does, and the walk takes the
+    90-N reaction and comes back to its limit cycle. The default walk also takes the reaction when
+    its ordinary swing meets the ball, lower and slower (docs/MODEL.md, C29)."""
     kick = load_scenario("kick")
     with_pulse = run_headless(kick, 20.0, progress=False, pulses=[(10.0, "kick")])
     assert 10.4 < with_pulse["ball_kick_s"] < 10.7
     assert not with_pulse["fell"] and with_pulse["limit_cycle_rms_deg"] < 2.0
     assert abs(with_pulse["mean_speed_mps"] - 1.2) < 0.15
+    t_kick, high, fast = toe_at_the_kick(kick, True)
+    t_swing, low, slow = toe_at_the_kick(kick, False)
+    assert t_kick == pytest.approx(with_pulse["ball_kick_s"], abs=1e-9) and t_kick < t_swing < 10.7
+    assert high > low + 0.05 and fast > slow + 2.0, (high, low, fast, slow)   # m, m/s
     without = run_headless(kick, 20.0, progress=False)
-    assert without["ball_kick_s"] is not None and without["fell"] and without["fall_time_s"] > without["ball_kick_s"]
+    assert without["ball_kick_s"] == pytest.approx(t_swing, abs=1e-9) and not without["fell"]
     plain = run_headless(load_scenario("normal_walking"), 20.0, progress=False)
     assert "ball_kick_s" not in plain and not plain["fell"]
 

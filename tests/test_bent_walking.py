@@ -60,8 +60,8 @@ def test_the_trunk_is_bent_forward_towards_its_reference(bent, normal):
 
 
 def test_the_hip_stays_further_back_and_propulsion_is_smaller(bent, normal):
-    """Over single support the hip lies 3.5 cm ahead of the stance ankle, against normal walking's 9.0 cm; the
-    mean horizontal force of late stance (the propulsion, BW) is about nil, against normal walking's 0.047."""
+    """Over single support the hip lies 3.5 cm ahead of the stance ankle, against normal walking's 9.6 cm; the
+    mean horizontal force of late stance (the propulsion, BW) is about nil, against normal walking's 0.046."""
     assert bent["hip_ahead_m"] < normal["hip_ahead_m"] - 0.04
     right, left = bent["hip_ahead_by_leg_m"]
     assert abs(right - left) < 0.02                     # on both legs alike: not a limp (search 7's fit limps)

@@ -1,9 +1,9 @@
 """The gait of normal walking has the features of the paper's Section 3.1, on a fresh run.
 
 The acceptance numbers are asserted as the walking issue states them. The fitted gait walks
-30 s at 1.20 m/s, at dt and dt/2, but without some of the paper's features (docs/MODEL.md,
-Findings): the tests it does not pass yet are marked xfail(strict=True), so they still run,
-still report, and fail the suite the day they start passing, which is when the marker must go."""
+30 s at 1.32 m/s, at dt and dt/2, but without one of the paper's features (docs/MODEL.md,
+Findings): the test it does not pass yet is marked xfail(strict=True), so it still runs, still
+reports, and fails the suite the day it starts passing, which is when the marker must go."""
 from __future__ import annotations
 
 import numpy as np
@@ -114,7 +114,6 @@ def test_horizontal_ground_reaction_brakes_then_propels(walk):
         assert gf.feature_checks(f)["braking_then_propulsion"]
 
 
-@NOT_YET
 def test_ankle_push_off_valley(walk):
     for f in walk["features"]:
         # the deepest plantarflexion comes around toe-off, well below the stance average

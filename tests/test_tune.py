@@ -179,8 +179,8 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     misses = sf["features"]
     assert set(misses) == {"vgrf_two_peaks", "braking_then_propulsion", "push_off_valley", "early_stance_knee",
                            "swing_knee"}
-    # the default's deepest plantarflexion comes in swing; it has the swing knee (docs/MODEL.md, Findings)
-    assert misses["push_off_valley"] > 0.1 and misses["swing_knee"] == 0.0
+    # the default has the push-off valley and the swing knee, not the early-stance knee (docs/MODEL.md, Findings)
+    assert misses["push_off_valley"] == 0.0 and misses["swing_knee"] == 0.0 and misses["early_stance_knee"] > 0.05
     assert c_feat - base == pytest.approx(100.0 * sum(misses.values()))
     c_norm, sn = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, normative_weight=50.0)
     assert set(sn["normative"]) == {"grf_bw", "joints_rad"} and min(sn["normative"].values()) > 0.1
@@ -188,7 +188,7 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     c_strike, ss = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert set(ss["strike"]) == {"heel_retraction_mps"} and ss["strike"]["heel_retraction_mps"] >= 0.0
     assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
-    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.37 m/s over the first 6 s (stage 87's fit: 0.02)
+    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.0 over the first 6 s (stage 91's fit: 0.37 m/s)
     still = load_scenario("normal_walking_paper_epochs")   # stage 25's heel lands about still (docs/MODEL.md, Findings)
     _, ss = evaluate(still, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert ss["strike"]["heel_retraction_mps"] < 0.2
@@ -198,14 +198,19 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     assert ss["strike"]["heel_retraction_mps"] > 1.0 and default_heel < 0.5 * ss["strike"]["heel_retraction_mps"]
     assert c_strike - stiff_base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
     c_prop, sp = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, propulsion_timing_weight=30.0)
-    # the default turns forwards at 0.17 of stance (normative 0.53) and peaks at 0.60 (0.87) over the first 6 s
-    # (stage 87's fit, the default before it: 0.17 and 0.52); normal_walking_d3 at 0.21 and 0.45-0.46: docs/MODEL.md, Findings
+    # the default turns forwards at 0.21 of stance (normative 0.53) and peaks at 0.49 (0.87) over the first 6 s
+    # (stage 91's fit, the default before it: 0.17 and 0.60); normal_walking_d3 at 0.21 and 0.45-0.46: docs/MODEL.md, Findings
     assert sp["propulsion_timing"]["propulsion_onset"] > 0.2 and sp["propulsion_timing"]["propulsion_peak"] > 0.2
     assert c_prop - base == pytest.approx(30.0 * sum(sp["propulsion_timing"].values()))
     c_valley, sv = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, valley_weight=40.0)
-    # the default's foot drops in late swing to 21 deg below its toe-off angle over the first 6 s (stage 87's fit: 23): docs/MODEL.md
+    assert sv["valley"] == {"push_off_excess_rad": 0.0} and c_valley == base   # the default's deepest is at toe-off
+    # stage 91's fit (the default before it) drops the foot in late swing to 21 deg below its toe-off angle over
+    # the first 6 s: docs/MODEL.md, Tuning
+    before = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_91_fit.toml"))
+    before_base, _ = evaluate(before, 6.0, 1.2, rms_weight=0.0)
+    c_valley, sv = evaluate(before, 6.0, 1.2, rms_weight=0.0, valley_weight=40.0)
     assert set(sv["valley"]) == {"push_off_excess_rad"} and sv["valley"]["push_off_excess_rad"] > np.radians(10.0)
-    assert c_valley - base == pytest.approx(40.0 * sv["valley"]["push_off_excess_rad"])
+    assert c_valley - before_base == pytest.approx(40.0 * sv["valley"]["push_off_excess_rad"])
     collapsing = normal_walking.with_values({"muscles.Theta_eq[1]": -0.6}, origin="test")   # falls within 2 s
     assert loop_terms(collapsing, 6.0) == {k: 0.0 for k in LOOP_KEYS}
     stays_up = loop_terms(normal_walking, 0.3)              # nobody falls in 0.3 s: 0.5 each
@@ -388,21 +393,27 @@ def test_the_count_term_is_the_fraction_of_strides_without_each_feature():
 
 
 def test_the_count_weight_prices_the_missing_features(normal_walking):
-    """evaluate adds count_weight x the sum of count_terms: the default lacks the push-off valley and
-    the early-stance knee bending in each of its last three strides over 6 s (docs/MODEL.md, Findings)."""
+    """evaluate adds count_weight x the sum of count_terms: the default lacks the early-stance knee
+    bending in each of its last three strides over 6 s, stage 91's fit (the default before it) the
+    push-off valley too (docs/MODEL.md, Findings)."""
     from scbw_bringup.tune import evaluate
 
     base, _ = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
     cost, s = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, count_weight=50.0)
-    assert s["counts"]["push_off_valley"] == 1.0 and s["counts"]["early_stance_knee"] == 1.0
+    assert s["counts"]["push_off_valley"] == 0.0 and s["counts"]["early_stance_knee"] == 1.0
     assert s["counts"]["swing_knee"] == 0.0
+    assert cost - base == pytest.approx(50.0 * sum(s["counts"].values()))
+    before = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_91_fit.toml"))
+    base, _ = evaluate(before, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(before, 6.0, 1.2, rms_weight=0.0, count_weight=50.0)
+    assert s["counts"]["push_off_valley"] == 1.0 and s["counts"]["early_stance_knee"] == 1.0
     assert cost - base == pytest.approx(50.0 * sum(s["counts"].values()))
 
 
 def test_the_knee_term_shrinks_as_a_locked_knee_nears_flexion(normal_walking):
     """knee_terms: max(0, the most flexed angle after the most extended one + 3 deg), the mean of the
     strides; NO_STRIDE_MISS for no stride or a fall. The default's knee stays in its lock, past straight,
-    so it misses by more than 3 deg (5.6 over the first 6 s); evaluate prices it by knee_weight."""
+    so it misses by more than 3 deg (6.0 over the first 6 s); evaluate prices it by knee_weight."""
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, knee_terms
 
     at = lambda d: {"early_knee_lowest_after_peak_rad": np.radians(d)}

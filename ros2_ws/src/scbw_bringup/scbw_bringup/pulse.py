@@ -28,9 +28,10 @@ PRESETS = {
     # theta_th of the swing leg [0.35, -0.65, 0.55] while the pulse is on
     "step_over": {"W_V": {"right": [0.7, 0, 0.55, 0, 0.3, 0, 0, 0, 0], "left": [0.2, 0, 0, 0, 0.3, 0, 0, 0, 0]},
                   "duration": 0.25, "theta_th": {"right": [0.35, -0.65, 0.55]},
-                  # at m_PG the fitted walk (C4's activation length scales) flexes the hip to 147 deg and falls over a
-                  # box; 0.5-0.7 m_PG clears scenarios/step_over.toml's 10-cm box and walks on (C23)
-                  "amplitude_over_m_PG": 0.6},
+                  # the fitted walk (C4's activation length scales) makes a unit of u_p strong: from 0.5 m_PG on, the
+                  # default walk lifts the right toe 50 cm or more and falls on flat ground; 0.3-0.4 m_PG clears
+                  # scenarios/step_over.toml's 10-cm box and walks on (C23)
+                  "amplitude_over_m_PG": 0.35},
 }
 WAIT_FOR_GRAPH_S = 20.0
 

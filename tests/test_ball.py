@@ -74,6 +74,7 @@ def toe_at_the_kick(scenario, pulse: bool, until: float = 11.0):
         add_preset_pulse(sim, "kick")
     sim.run(until - 10.0)
     a, k = sim.rec.arrays(), sim.body.ball.kick_step
+    assert k is not None, f"the right toe did not meet the ball before {until} s"
     pos, vel, _ = sim.body.kin.contact_points(a["q"][k], a["qd"][k])
     sim.close()
     return k * scenario.simulation.dt, pos[RIGHT_TOE, 1], float(np.linalg.norm(vel[RIGHT_TOE]))

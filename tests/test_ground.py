@@ -171,7 +171,7 @@ def box_contacts(params, q, grf_y, t_from: float):
 
 
 def test_the_step_over_pulse_clears_a_box_the_swing_foot_trips_on(normal_walking):
-    """scenarios/step_over.toml: an 8-cm box 6 cm long where the default's right toe swings at 10.55 s,
+    """scenarios/step_over.toml: an 8-cm box 6 cm long where the default's right toe swings at 10.56 s,
     about 5 cm above the ground (only heel and toe points meet the ground, Appendix B). Without a pulse the
     right toe reaches it first and the body falls; with the step-over preset from 10 s (Section 3.2.2)
     the right foot passes over it without touching, and the walk goes on and comes back to its cycle.

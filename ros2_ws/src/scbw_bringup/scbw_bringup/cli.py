@@ -195,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     pulse.add_argument("--leg", help="right or left (custom pulse)")
     pulse.add_argument("--weights", help="W_V: nine comma-separated weights, Table 1 order (custom pulse)")
     pulse.add_argument("--duration", type=float, help="s")
-    pulse.add_argument("--amplitude", type=float, help="u_p while on (default m_PG; the step-over preset's 0.6 m_PG)")
+    pulse.add_argument("--amplitude", type=float, help="u_p while on (default m_PG; the step-over preset's 0.35 m_PG)")
     pulse.add_argument("--at", type=float, help="simulated onset time, s (default: see scbw pulse --help)")
     pulse.add_argument("--threshold", help="theta_th ankle,knee,hip of the leg while on (custom pulse)")
     pulse.add_argument("--scenario", default=DEFAULT_SCENARIO, help="the running graph's scenario (for presets)")

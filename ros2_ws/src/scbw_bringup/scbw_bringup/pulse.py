@@ -6,9 +6,9 @@
 
 The presets are the paper's distributions W_V of Sections 3.2.1 (kicking) and 3.2.2
 (stepping over, with its reflex thresholds while the pulse is on), on both legs; their
-amplitude (m_PG for the kick, 0.6 m_PG for the step over) and their duration a choice (docs/MODEL.md, C23). Without --at, a preset starts
+amplitude (m_PG for the kick, 0.35 m_PG for the step over) and their duration a choice (docs/MODEL.md, C23). Without --at, a preset starts
 at the right leg's next swing onset after the spinal node takes it: the node finds it in its own
-pattern generator, where u_PG,3 switches on (phase 0.562 in the default, whose epochs are fitted;
+pattern generator, where u_PG,3 switches on (phase 0.579 in the default, whose epochs are fitted;
 0.59 with Table 2's). A custom pulse without --at starts at the spinal node's next window. An --at
 that the spinal cord has already computed past is refused. The spinal node answers on
 /scbw/status whether it accepted the pulse; this command prints that answer and exits
@@ -28,8 +28,8 @@ PRESETS = {
     # theta_th of the swing leg [0.35, -0.65, 0.55] while the pulse is on
     "step_over": {"W_V": {"right": [0.7, 0, 0.55, 0, 0.3, 0, 0, 0, 0], "left": [0.2, 0, 0, 0, 0.3, 0, 0, 0, 0]},
                   "duration": 0.25, "theta_th": {"right": [0.35, -0.65, 0.55]},
-                  # the fitted walk (C4's activation length scales) makes a unit of u_p strong: from 0.5 m_PG on, the
-                  # default walk lifts the right toe 50 cm or more and falls on flat ground; 0.3-0.4 m_PG clears
+                  # the fitted walk (C4's activation length scales) makes a unit of u_p strong: at 0.5-0.7 m_PG the
+                  # default walk lifts the right toe 50-77 cm and falls on flat ground; 0.3-0.4 m_PG clears
                   # scenarios/step_over.toml's 10-cm box and walks on (C23)
                   "amplitude_over_m_PG": 0.35},
 }

@@ -30,7 +30,7 @@ PRESETS = {
                   "duration": 0.25, "theta_th": {"right": [0.35, -0.65, 0.55]},
                   # the fitted walk (C4's activation length scales) makes a unit of u_p strong: at 0.5-0.7 m_PG the
                   # default walk lifts the right toe 50-77 cm and falls on flat ground; 0.3-0.4 m_PG clears
-                  # scenarios/step_over.toml's 10-cm box and walks on (C23)
+                  # scenarios/step_over.toml's 8-cm box and walks on (C23)
                   "amplitude_over_m_PG": 0.35},
 }
 WAIT_FOR_GRAPH_S = 20.0

@@ -15,6 +15,8 @@ from scbw_bringup.tune import KNEE_STANCE_MAX, LIMIT_MARGIN, hip_correlation, po
 from scbw_core.params import load_scenario
 from scbw_spinal.pattern_generator import PatternGenerator
 
+STAGE_91_FIT = str(ROOT / "scenarios" / "tuning" / "normal_walking_91_fit.toml")   # the default of 2026-12-23 to 24
+
 
 def posture(n, knee_r, knee_l, ankle_r, trunk, stance_r, stance_l):
     q = np.zeros((n, 9))
@@ -206,7 +208,7 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     assert sv["valley"] == {"push_off_excess_rad": 0.0} and c_valley == base   # the default's deepest is at toe-off
     # stage 91's fit (the default before it) drops the foot in late swing to 21 deg below its toe-off angle over
     # the first 6 s: docs/MODEL.md, Tuning
-    before = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_91_fit.toml"))
+    before = load_scenario(STAGE_91_FIT)
     before_base, _ = evaluate(before, 6.0, 1.2, rms_weight=0.0)
     c_valley, sv = evaluate(before, 6.0, 1.2, rms_weight=0.0, valley_weight=40.0)
     assert set(sv["valley"]) == {"push_off_excess_rad"} and sv["valley"]["push_off_excess_rad"] > np.radians(10.0)
@@ -403,7 +405,7 @@ def test_the_count_weight_prices_the_missing_features(normal_walking):
     assert s["counts"]["push_off_valley"] == 0.0 and s["counts"]["early_stance_knee"] == 1.0
     assert s["counts"]["swing_knee"] == 0.0
     assert cost - base == pytest.approx(50.0 * sum(s["counts"].values()))
-    before = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_91_fit.toml"))
+    before = load_scenario(STAGE_91_FIT)
     base, _ = evaluate(before, 6.0, 1.2, rms_weight=0.0)
     cost, s = evaluate(before, 6.0, 1.2, rms_weight=0.0, count_weight=50.0)
     assert s["counts"]["push_off_valley"] == 1.0 and s["counts"]["early_stance_knee"] == 1.0
@@ -578,9 +580,8 @@ def test_the_symmetry_term_prices_a_limp():
     run's second half. Made-up samples: in the second half the right leg stands alone pitched 0.1 rad (upper end
     ahead) and the left alone pitched -0.05 rad, so the hip lies (L_th + L_sh) sin 0.1 ahead of the one ankle
     and (L_th + L_sh) sin 0.05 behind the other; the first half (one pose throughout, whichever leg stands) does
-    not count. A second
-    half where the left leg never stands alone, or a fall, misses it by NO_STRIDE_MISS. evaluate prices it by
-    symmetry_weight; bent walking's two legs agree to 2 cm (tests/test_bent_walking.py)."""
+    not count. A second half where the left leg never stands alone, or a fall, misses it by NO_STRIDE_MISS.
+    evaluate prices it by symmetry_weight; bent walking's two legs agree to 2 cm (tests/test_bent_walking.py)."""
     from scbw_body.anthropometry import from_params
     from scbw_body.kinematics import PlanarKinematics, q_from_leg_angles
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, symmetry_terms

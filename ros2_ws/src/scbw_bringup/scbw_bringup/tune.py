@@ -112,8 +112,9 @@ def feature_terms(strides: list[dict], fell: bool = False) -> dict:
 
 def count_terms(strides: list[dict], fell: bool = False) -> dict:
     """Which of the paper's Section 3.1 gait features a run lacks, as acceptance 2 counts them
-    (gait_features.feature_checks): per feature, the fraction of the strides given (the last three, or evaluate's feature_strides)
-    (strides: gait_features.run_features of the run) that fail the check, 0 to 1. The feature term
+    (gait_features.feature_checks): per feature, the fraction of the strides given (strides:
+    gait_features.run_features of the run's last three right strides, or of evaluate's feature_strides)
+    that fail the check, 0 to 1. The feature term
     (feature_terms) adds up misses in BW, rad and stride fractions, so a search can trade a feature
     it has for a smaller miss of another (docs/MODEL.md, Tuning: stage 44 gave up the two
     ground-reaction features for the knee's, as then measured); this term counts each feature alike. A run that falls

@@ -759,3 +759,47 @@ def test_tune_refuses_an_out_whose_scenario_would_overwrite_one_it_did_not_write
     r = run_cli("tune", str(scenario), "--out", str(tmp_path / "mine.json"), "--generations", "1", cwd=ROOT)
     assert r.returncode == 2 and "which scbw tune did not write" in r.stderr
     assert (tmp_path / "mine.toml").read_text() == "# my notes\n" and not (tmp_path / "mine.json").exists()
+
+
+def test_the_neighbour_term_counts_the_neighbours_that_fall_or_miss_features():
+    """tune.neighbour_terms (--neighbour-weight): settings around a fit, every [free] value moved at once
+    (sweep.random_settings' draws), each run from Appendix C's start. So close that they are the fit, they
+    walk with the fit's four features (the early-stance knee missing: 1 of 5); moved by half of every
+    range, they fall and miss all five."""
+    from scbw_bringup.tune import neighbour_terms
+    fit = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_101_fit.toml"))
+    assert neighbour_terms(fit, 2, 1e-9, 3, 6.0) == {"neighbour_falls": 0.0,
+                                                     "neighbour_features_missing": pytest.approx(0.2)}
+    assert neighbour_terms(fit, 3, 0.5, 3, 6.0) == {"neighbour_falls": 1.0, "neighbour_features_missing": 1.0}
+
+
+def test_the_neighbour_weight_prices_the_neighbour_term_with_the_searchs_seed(normal_walking, monkeypatch):
+    """evaluate_robust adds neighbour_weight x the sum of neighbour_terms, run with the given count,
+    spread, duration and seed (tune() passes its --seed, so every candidate meets the same draws)."""
+    from scbw_bringup import tune
+
+    monkeypatch.setattr(tune, "evaluate", lambda p, *a, **w: (100.0, {"fell": False, "fall_time_s": None}))
+    calls = []
+
+    def terms(p, n, sigma, seed, duration):
+        calls.append((n, sigma, seed, duration))
+        return {"neighbour_falls": 0.25, "neighbour_features_missing": 0.5}
+
+    monkeypatch.setattr(tune, "neighbour_terms", terms)
+    assert tune.evaluate_robust(normal_walking, 1.0, 1.2, False)[0] == 100.0 and not calls    # off by default
+    cost, s = tune.evaluate_robust(normal_walking, 1.0, 1.2, False, neighbour_weight=1000.0, neighbours=5,
+                                   neighbour_sigma=0.03, neighbour_seed=104, neighbour_duration=7.0)
+    assert cost == pytest.approx(100.0 + 1000.0 * 0.75) and s["neighbours"]["neighbour_falls"] == 0.25
+    assert calls == [(5, 0.03, 104, 7.0)]
+
+
+def test_tune_refuses_neighbour_options_without_the_neighbour_weight(tmp_path):
+    scenario = tmp_path / "tune_small.toml"
+    scenario.write_text('name = "tune_small"\n[free]\n"cerebrocerebellum.output_scale" = [1.0, 100.0]\n')
+    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--generations", "1", "--neighbours", "4",
+                cwd=ROOT)
+    assert r.returncode == 2 and "--neighbours" in r.stderr and "--neighbour-weight" in r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "t.json").exists()
+    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--neighbour-weight", "10",
+                "--neighbour-sigma", "1.5", cwd=ROOT)
+    assert r.returncode == 2 and "--neighbour-sigma" in r.stderr and "Traceback" not in r.stderr

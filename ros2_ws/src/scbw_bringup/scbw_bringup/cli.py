@@ -46,6 +46,10 @@ TUNE_TERM_WEIGHTS = (
     ("--loop-weight", 0.0,
      "weight of the loop term (the walk goes on for more than half of 15 s without u_d or "
      "without u_ves: two more runs per candidate); 0 = off"),
+    ("--neighbour-weight", 0.0,
+     "weight of the neighbour term (the fraction of --neighbours settings around the candidate, every "
+     "[free] value moved at once by --neighbour-sigma, that fall, plus the fraction of the five gait "
+     "features they miss; --neighbours more runs per candidate); 0 = off"),
     ("--normative-weight", 0.0,
      "weight of the normative term (RMS, in BW and rad, of the mean right gait cycle's ground "
      "reaction and joint angles from data/normative's at the target speed); 0 = off"),
@@ -239,6 +243,14 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--loop-all-starts", action="store_true",
                       help="with --loop-weight and --start-perturbation, run the ablations from every start and "
                            "price their mean (default: from Appendix C's start only, as tuning stages 1-81 ran)")
+    tune.add_argument("--neighbours", type=positive_int, default=None, metavar="N",
+                      help="with --neighbour-weight, how many settings around each candidate are run "
+                           "(default 8)")
+    tune.add_argument("--neighbour-sigma", type=unit_fraction, default=None, metavar="S",
+                      help="with --neighbour-weight, their spread in the search's coordinates, as --sigma and "
+                           "scbw sweep --random's --sigma (default 0.02)")
+    tune.add_argument("--neighbour-duration", type=positive_seconds, default=None, metavar="S",
+                      help="with --neighbour-weight, the seconds each runs from Appendix C's start (default 10)")
     tune.add_argument("--falls-miss-features", action="store_true",
                       help="a run that falls misses each gait-feature term by 1 (as a run without a stride), so "
                            "the strides before a fall earn nothing; off by default, as tuning stages 1-42 ran")
@@ -475,7 +487,13 @@ def cmd_tune(args) -> int:
         raise ParamError(f"--timing-weight: {args.scenario} turns on the phase reset (pattern_generator."
                          "reset_on_contact, addition A2); the timing term measures strikes against the "
                          "free-running pattern generator and means nothing then")
-    from .tune import FEATURE_STRIDES, best_scenario_path, tune
+    from .tune import FEATURE_STRIDES, NEIGHBOUR_DURATION_S, NEIGHBOUR_SIGMA, NEIGHBOURS, best_scenario_path, tune
+    neighbour_options = {"--neighbours": args.neighbours, "--neighbour-sigma": args.neighbour_sigma,
+                         "--neighbour-duration": args.neighbour_duration}
+    given = [flag for flag, v in neighbour_options.items() if v is not None]
+    if given and not args.neighbour_weight:
+        raise ParamError(f"{', '.join(given)}: these set the neighbour term, which is off; give --neighbour-weight W "
+                         "(> 0) as well")
     if args.out.suffix == ".toml":
         raise ParamError(f"--out {args.out}: give a .json name; the best candidate's scenario is written beside it "
                          "with .toml")
@@ -489,7 +507,9 @@ def cmd_tune(args) -> int:
                 args.target_speed, args.out, workers=args.workers,
                 dt_halving=args.dt_halving, start_perturbation=args.start_perturbation,
                 speed_weight=args.speed_weight, falls_miss_features=args.falls_miss_features,
-                feature_strides=args.feature_strides or FEATURE_STRIDES, loop_all_starts=args.loop_all_starts, **weights)
+                feature_strides=args.feature_strides or FEATURE_STRIDES, loop_all_starts=args.loop_all_starts,
+                neighbours=args.neighbours or NEIGHBOURS, neighbour_sigma=args.neighbour_sigma or NEIGHBOUR_SIGMA,
+                neighbour_duration=args.neighbour_duration or NEIGHBOUR_DURATION_S, **weights)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

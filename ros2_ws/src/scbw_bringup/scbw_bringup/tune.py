@@ -28,6 +28,9 @@ FEATURE_STRIDES = 3          # the last right strides the stride-based terms rea
 NO_STRIDE_MISS = 1.0         # each feature and normative term of a run without a complete right stride
 LOOP_TEST_S = 15.0           # s: the ablation runs of loop_terms (tests/test_gait.py's walk)
 LOOP_KEYS = ("cerebrocerebellum.output_scale", "vestibulospinal.output_scale")   # u_d, u_ves (Eq. 25)
+NEIGHBOURS = 8               # neighbour_terms' settings per candidate, unless the search says (--neighbours)
+NEIGHBOUR_SIGMA = 0.02       # their spread in the search's coordinates (--neighbour-sigma), stage 101's --sigma
+NEIGHBOUR_DURATION_S = 10.0  # s each runs (--neighbour-duration): most falls of a fit's neighbours come by then
 
 
 def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
@@ -451,6 +454,39 @@ def loop_terms(params: Params, duration: float) -> dict:
     return out
 
 
+def neighbour_terms(params: Params, n: int, sigma: float, seed: int, duration: float) -> dict:
+    """How much of a candidate's neighbourhood walks (docs/MODEL.md, Tuning: stage 104): n settings
+    around params, each moving every value of its [free] table at once by sigma in the search's
+    coordinates (sweep.random_settings, the draws of `scbw sweep --random N --sigma S --seed SEED`;
+    the same seed gives every candidate of a search the same directions, so their costs compare),
+    each run headless for `duration` s from Appendix C's start. neighbour_falls: the fraction of the
+    n runs that fall; neighbour_features_missing: the mean over the n of the fraction of Section
+    3.1's five features (gait_features.FEATURES) missing on their last FEATURE_STRIDES right strides,
+    counted per stride, all five for a run that falls or has no complete stride. A fit on a narrow
+    peak (stage 101's: 20 of 24 draws at sigma 0.02 fall) pays for it; one whose values can be moved
+    as a user would move them, and still walks, does not."""
+    from scbw_body.kinematics import leg_angles
+    from . import gait_features as gf
+    from .headless import Simulation
+    from .sweep import random_settings
+
+    falls, missing = [], []
+    for values in random_settings(params, n, sigma, seed):
+        sim = Simulation(params.with_values(values, origin="tuning: a neighbour of the candidate"),
+                         keep_muscles=False)
+        try:
+            sim.run(duration)
+            a = sim.rec.arrays()
+            strides = [] if sim.fell else gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight,
+                                                          sim.dt, last=FEATURE_STRIDES)
+        finally:
+            sim.close()
+        falls.append(1.0 if sim.fell else 0.0)
+        checks = [gf.feature_checks(f) for f in strides]
+        missing.append(float(np.mean([1.0 - np.mean([c[k] for c in checks]) for k in gf.FEATURES])) if checks else 1.0)
+    return {"neighbour_falls": float(np.mean(falls)), "neighbour_features_missing": float(np.mean(missing))}
+
+
 def evaluate(params: Params, duration: float, target_speed: float,
              posture_weight: float = 0.0, timing_weight: float = 0.0, speed_weight: float = 10.0,
              rms_weight: float = 1.0, feature_weight: float = 0.0, loop_weight: float = 0.0,
@@ -627,9 +663,17 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     other starts' costs and fall times. `weights`: evaluate()'s keyword weights; the loop term is
     computed (at dt) on Appendix C's start only, or with loop_all_starts on each of the starts and
     averaged ("loops_by_start" has each), and added to the mean: a gait that needs a loop from one
-    start can walk on without it from another (tuning stage 81)."""
+    start can walk on without it from another (tuning stage 81). With neighbour_weight, plus that
+    weight x the sum of neighbour_terms(params, neighbours, neighbour_sigma, neighbour_seed,
+    neighbour_duration) (its defaults NEIGHBOURS, NEIGHBOUR_SIGMA, 1, NEIGHBOUR_DURATION_S): a gait
+    that walks only on a narrow peak of the parameters pays for it (tuning stage 104)."""
     loop_weight = weights.pop("loop_weight", 0.0)
     loop_all_starts = weights.pop("loop_all_starts", False)
+    neighbour_weight = weights.pop("neighbour_weight", 0.0)
+    neighbours = weights.pop("neighbours", NEIGHBOURS)
+    neighbour_sigma = weights.pop("neighbour_sigma", NEIGHBOUR_SIGMA)
+    neighbour_seed = weights.pop("neighbour_seed", 1)
+    neighbour_duration = weights.pop("neighbour_duration", NEIGHBOUR_DURATION_S)
     runs = []
     starts = perturbed_starts(params, start_perturbation)
     for p in starts:
@@ -651,6 +695,10 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
         if loop_all_starts:
             s["loops_by_start"] = by_start
         cost += loop_weight * sum(s["loops"].values())
+    if neighbour_weight and not any(x.get("diverged") for _, x in runs) and cost < BROKEN_COST:
+        s = dict(s, neighbours=neighbour_terms(params, neighbours, neighbour_sigma, neighbour_seed,
+                                               neighbour_duration))
+        cost += neighbour_weight * sum(s["neighbours"].values())
     return cost, s
 
 
@@ -744,8 +792,12 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
     """CMA-ES over the scenario's [free] parameters (each mapped to [0, 1], log-scaled when its
     range spans a factor of 20 or more); every candidate is evaluate_robust(..., **weights).
     The best so far is written to `out` after every generation, and as a scenario beside it
-    (`out` with .toml, write_best)."""
+    (`out` with .toml, write_best). With a neighbour_weight, the neighbours' draws take `seed`
+    (neighbour_terms): the same directions for every candidate of the search."""
     import cma
+
+    if weights.get("neighbour_weight"):
+        weights = dict(weights, neighbour_seed=seed)
 
     names = list(params.free)
     if not names:

@@ -793,12 +793,31 @@ def test_the_neighbour_weight_prices_the_neighbour_term_with_the_searchs_seed(no
     assert calls == [(5, 0.03, 104, 7.0)]
 
 
+def test_the_neighbours_are_one_set_per_search_or_new_each_generation_with_neighbour_redraw():
+    """tune.generation_weights: the search's seed for every generation, or with --neighbour-redraw
+    [seed, generation + 1]; those seeds give sweep.random_settings other draws, each the same when repeated."""
+    from scbw_bringup.sweep import random_settings
+    from scbw_bringup.tune import generation_weights
+
+    w = {"neighbour_weight": 10.0, "rms_weight": 1.0}
+    assert generation_weights(w, 104, 0) == generation_weights(w, 104, 5) == dict(w, neighbour_seed=104)
+    assert [generation_weights(w, 104, g, True)["neighbour_seed"] for g in (0, 5)] == [[104, 1], [104, 6]]
+    assert generation_weights({"rms_weight": 1.0}, 104, 5, True) == {"rms_weight": 1.0}     # the term off
+    fit = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_101_fit.toml"))
+    draws = {str(seed): random_settings(fit, 2, 0.02, seed) for seed in (104, [104, 1], [104, 6])}
+    assert draws["[104, 1]"] == random_settings(fit, 2, 0.02, [104, 1])
+    assert draws["104"] != draws["[104, 1]"] != draws["[104, 6]"] != draws["104"]
+    assert random_settings(fit, 2, 0.02, [104, 0]) == draws["104"]       # why not [seed, generation]
+
+
 def test_tune_refuses_neighbour_options_without_the_neighbour_weight(tmp_path):
     scenario = tmp_path / "tune_small.toml"
     scenario.write_text('name = "tune_small"\n[free]\n"cerebrocerebellum.output_scale" = [1.0, 100.0]\n')
     r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--generations", "1", "--neighbours", "4",
                 cwd=ROOT)
     assert r.returncode == 2 and "--neighbours" in r.stderr and "--neighbour-weight" in r.stderr
+    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--neighbour-redraw", cwd=ROOT)
+    assert r.returncode == 2 and "--neighbour-redraw" in r.stderr and "Traceback" not in r.stderr
     assert "Traceback" not in r.stderr and not (tmp_path / "t.json").exists()
     r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--neighbour-weight", "10",
                 "--neighbour-sigma", "1.5", cwd=ROOT)

@@ -251,6 +251,9 @@ def build_parser() -> argparse.ArgumentParser:
                            "scbw sweep --random's --sigma (default 0.02)")
     tune.add_argument("--neighbour-duration", type=positive_seconds, default=None, metavar="S",
                       help="with --neighbour-weight, the seconds each runs from Appendix C's start (default 10)")
+    tune.add_argument("--neighbour-redraw", action="store_true",
+                      help="with --neighbour-weight, draw new neighbours each generation (the same for every "
+                           "candidate of it) instead of one set for the whole search, which a search can fit")
     tune.add_argument("--falls-miss-features", action="store_true",
                       help="a run that falls misses each gait-feature term by 1 (as a run without a stride), so "
                            "the strides before a fall earn nothing; off by default, as tuning stages 1-42 ran")
@@ -489,7 +492,8 @@ def cmd_tune(args) -> int:
                          "free-running pattern generator and means nothing then")
     from .tune import FEATURE_STRIDES, NEIGHBOUR_DURATION_S, NEIGHBOUR_SIGMA, NEIGHBOURS, best_scenario_path, tune
     neighbour_options = {"--neighbours": args.neighbours, "--neighbour-sigma": args.neighbour_sigma,
-                         "--neighbour-duration": args.neighbour_duration}
+                         "--neighbour-duration": args.neighbour_duration,
+                         "--neighbour-redraw": args.neighbour_redraw or None}
     given = [flag for flag, v in neighbour_options.items() if v is not None]
     if given and not args.neighbour_weight:
         raise ParamError(f"{', '.join(given)}: these set the neighbour term, which is off; give --neighbour-weight W "
@@ -509,7 +513,8 @@ def cmd_tune(args) -> int:
                 speed_weight=args.speed_weight, falls_miss_features=args.falls_miss_features,
                 feature_strides=args.feature_strides or FEATURE_STRIDES, loop_all_starts=args.loop_all_starts,
                 neighbours=args.neighbours or NEIGHBOURS, neighbour_sigma=args.neighbour_sigma or NEIGHBOUR_SIGMA,
-                neighbour_duration=args.neighbour_duration or NEIGHBOUR_DURATION_S, **weights)
+                neighbour_duration=args.neighbour_duration or NEIGHBOUR_DURATION_S,
+                neighbour_redraw=args.neighbour_redraw, **weights)
     print(json.dumps({k: best[k] for k in ("cost", "values", "summary") if k in best}, indent=2))
     return 0
 

@@ -84,7 +84,7 @@ def free_specs(params: Params, factors: list[float], offsets: list[float]) -> li
     return specs
 
 
-def random_settings(params: Params, n: int, sigma: float, seed: int) -> list[dict]:
+def random_settings(params: Params, n: int, sigma: float, seed: int | list[int]) -> list[dict]:
     """`scbw sweep --random N`: N settings, each moving every value of the scenario's [free] table at
     once by sigma z in the search coordinates of `scbw tune` (tune.unit_coordinates: each range
     mapped to [0, 1], in log scale where it spans a factor of 20 or more), z drawn from N(0, 1) and

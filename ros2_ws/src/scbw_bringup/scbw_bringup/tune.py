@@ -454,12 +454,13 @@ def loop_terms(params: Params, duration: float) -> dict:
     return out
 
 
-def neighbour_terms(params: Params, n: int, sigma: float, seed: int, duration: float) -> dict:
+def neighbour_terms(params: Params, n: int, sigma: float, seed: int | list[int], duration: float) -> dict:
     """How much of a candidate's neighbourhood walks (docs/MODEL.md, Tuning: stage 104): n settings
     around params, each moving every value of its [free] table at once by sigma in the search's
     coordinates (sweep.random_settings, the draws of `scbw sweep --random N --sigma S --seed SEED`;
     the same seed gives every candidate of a search the same directions, so their costs compare),
-    each run headless for `duration` s from Appendix C's start. neighbour_falls: the fraction of the
+    each run headless for `duration` s from Appendix C's start (seed: an int, or a list of them, as
+    numpy's default_rng takes: tune.generation_weights). neighbour_falls: the fraction of the
     n runs that fall; neighbour_features_missing: the mean over the n of the fraction of Section
     3.1's five features (gait_features.FEATURES) missing on their last FEATURE_STRIDES right strides,
     counted per stride, all five for a run that falls or has no complete stride. A fit on a narrow
@@ -786,6 +787,16 @@ def write_best(params: Params, best: dict, out: Path) -> None:
                f"{params.source_files[-1] if params.source_files else params.scenario_name}."))
 
 
+def generation_weights(weights: dict, seed: int, gen: int, neighbour_redraw: bool = False) -> dict:
+    """evaluate_robust's weights for generation `gen` (from 0) of a search with `seed`: with a
+    neighbour_weight, its neighbour_seed, the search's seed (one set of draws for the whole search) or,
+    with neighbour_redraw, [seed, gen + 1] (new draws each generation, the same for all its candidates;
+    not [seed, gen]: numpy pads a seed list with zeros, so [seed, 0] would draw as seed does)."""
+    if not weights.get("neighbour_weight"):
+        return weights
+    return dict(weights, neighbour_seed=[seed, gen + 1] if neighbour_redraw else seed)
+
+
 def tune(params: Params, duration: float, generations: int, popsize: int, sigma0: float, seed: int,
          target_speed: float, out: Path, workers: int = 2, dt_halving: bool = False,
          start_perturbation: float = 0.0, log=print, **weights) -> dict:
@@ -793,11 +804,13 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
     range spans a factor of 20 or more); every candidate is evaluate_robust(..., **weights).
     The best so far is written to `out` after every generation, and as a scenario beside it
     (`out` with .toml, write_best). With a neighbour_weight, the neighbours' draws take `seed`
-    (neighbour_terms): the same directions for every candidate of the search."""
+    (neighbour_terms): the same directions for every candidate of the search; with neighbour_redraw,
+    new ones each generation, seeded with [seed, generation + 1], the same for every candidate of that
+    generation (stage 104's fit, searched with one set of 6, had none of its 6 fall and 11 of 24 other
+    draws)."""
     import cma
 
-    if weights.get("neighbour_weight"):
-        weights = dict(weights, neighbour_seed=seed)
+    neighbour_redraw = weights.pop("neighbour_redraw", False)
 
     names = list(params.free)
     if not names:
@@ -812,7 +825,8 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
         for gen in range(generations):
             zs = es.ask()
             cands = [dict(zip(names, to_x(z).tolist())) for z in zs]
-            results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, start_perturbation, weights)
+            w = generation_weights(weights, seed, gen, neighbour_redraw)
+            results = pool.map(_worker, [(params, c, duration, target_speed, dt_halving, start_perturbation, w)
                                          for c in cands])
             costs = [r[0] for r in results]
             es.tell(zs, costs)

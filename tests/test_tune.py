@@ -139,6 +139,7 @@ def test_one_generation_stays_in_bounds(tmp_path):
     assert set(best["summary"]["posture"]) == {"knee_excess_rad", "trunk_excess_rad", "ankle_at_limit"}
     assert best["summary"]["timing"]["strike_phase_error"] == 0.5      # 0.3 s: no strike after the first cycle
     assert len(best["history"]) == 1
+    assert best["mean_generation"] == 0 and -0.4 <= best["mean_values"]["muscles.Theta_eq[1]"] <= 0.0
     starts = best["summary"]["perturbed_starts"]
     assert len(starts) == 3 and all(x["fall_time_s"] is None for x in starts)     # 0.3 s: nobody falls
     # the cost is the mean of the four starts' costs

@@ -807,7 +807,8 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
     (neighbour_terms): the same directions for every candidate of the search; with neighbour_redraw,
     new ones each generation, seeded with [seed, generation + 1], the same for every candidate of that
     generation (stage 104's fit, searched with one set of 6, had none of its 6 fall and 11 of 24 other
-    draws)."""
+    draws). The JSON also has mean_values, the search's mean after its last generation (written every
+    generation with neighbour_redraw, where the lowest cost seen is partly a lucky draw)."""
     import cma
 
     neighbour_redraw = weights.pop("neighbour_redraw", False)
@@ -831,8 +832,14 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
             costs = [r[0] for r in results]
             es.tell(zs, costs)
             i = int(np.argmin(costs))
-            if costs[i] < best["cost"]:
+            improved = costs[i] < best["cost"]
+            if improved:
                 best = {"cost": costs[i], "values": cands[i], "summary": results[i][1], "generation": gen}
+            # the search's mean after this generation: under a cost that is redrawn (neighbour_redraw) the
+            # lowest cost seen is partly luck, and the mean is CMA-ES's estimate of the best
+            best["mean_values"] = dict(zip(names, to_x(np.clip(es.mean, 0.0, 1.0)).tolist()))
+            best["mean_generation"] = gen
+            if improved or (neighbour_redraw and "values" in best):
                 write_best(params, best, out)
             history.append({"generation": gen, "best": costs[i], "median": float(np.median(costs))})
             s = best.get("summary", {})

@@ -312,10 +312,11 @@ def test_faults_end_the_run_cleanly_with_a_valid_recording(tmp_path, how):
         assert code not in (0, 130) and "scbw_spinal" in err, err
         print(f"the graph ended {ended:.2f} s after the spinal node was killed")
         # the graph's own bound: PEER_NOTICE_S for the body to notice and end, SHUTDOWN_GRACE_S for the rest to
-        # exit, INTERRUPT_GRACE_S after SIGINT (graph._wait_for_end, graph._stop); typically 3-4 s, once 5.1 s
-        # on a loaded machine, so a fixed 5-s bound measured the machine, not the graph
-        from scbw_bringup.graph import INTERRUPT_GRACE_S, PEER_NOTICE_S, SHUTDOWN_GRACE_S
-        assert ended < PEER_NOTICE_S + SHUTDOWN_GRACE_S + INTERRUPT_GRACE_S, err[-6000:]
+        # exit by themselves, none interrupted (graph._wait_for_end, graph._stop); typically 3-4 s, once 5.1 s on
+        # a loaded machine, so a fixed 5-s bound measured the machine, not the graph
+        from scbw_bringup.graph import PEER_NOTICE_S, SHUTDOWN_GRACE_S
+        assert ended < PEER_NOTICE_S + SHUTDOWN_GRACE_S, err[-6000:]
+        assert "had to be stopped" not in err, err[-6000:]
     else:
         assert code == 130
     messages, truncated, _ = read_messages(path)

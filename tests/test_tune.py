@@ -124,8 +124,8 @@ def test_one_generation_stays_in_bounds(tmp_path):
     out = tmp_path / "best.json"
     r = run_cli("tune", str(scenario), "--duration", "0.3", "--generations", "1", "--popsize", "4",
                 "--workers", "1", "--dt-halving", "--posture-weight", "10", "--timing-weight", "5",
-                "--start-perturbation", "0.01", "--out", str(out),
-                cwd=ROOT)
+                "--start-perturbation", "0.01", "--neighbour-weight", "1", "--neighbours", "1",
+                "--neighbour-duration", "0.3", "--out", str(out), cwd=ROOT)
     assert r.returncode == 0, r.stderr
     assert "Warning" not in r.stderr, r.stderr        # a range through or up to 0 is linear, and quiet
     best = json.loads(out.read_text())
@@ -140,10 +140,15 @@ def test_one_generation_stays_in_bounds(tmp_path):
     assert best["summary"]["timing"]["strike_phase_error"] == 0.5      # 0.3 s: no strike after the first cycle
     assert len(best["history"]) == 1
     assert best["mean_generation"] == 0 and -0.4 <= best["mean_values"]["muscles.Theta_eq[1]"] <= 0.0
+    assert best["mean_values"]["muscles.Theta_eq[1]"] != -0.2         # the mean moved from the start
+    mean = load_scenario(str(tmp_path / "best_mean.toml"))             # the mean as a scenario that runs
+    assert mean.muscles.Theta_eq[1] == best["mean_values"]["muscles.Theta_eq[1]"] and dict(mean.free) == dict(beside.free)
+    assert best["summary"]["neighbours"] == {"neighbour_falls": 0.0, "neighbour_features_missing": 1.0}  # 0.3 s: no stride
     starts = best["summary"]["perturbed_starts"]
     assert len(starts) == 3 and all(x["fall_time_s"] is None for x in starts)     # 0.3 s: nobody falls
-    # the cost is the mean of the four starts' costs
-    assert best["cost"] == pytest.approx((sum(x["cost"] for x in starts) + best["summary"]["cost_nominal_start"]) / 4)
+    # the cost is the mean of the four starts' costs, plus the neighbour term (weight 1)
+    assert best["cost"] == pytest.approx((sum(x["cost"] for x in starts) + best["summary"]["cost_nominal_start"]) / 4
+                                         + sum(best["summary"]["neighbours"].values()))
     bad = run_cli("tune", str(scenario), "--posture-weight", "-1", cwd=ROOT)
     assert bad.returncode == 2 and "--posture-weight" in bad.stderr and "Traceback" not in bad.stderr
     reset = tmp_path / "tune_reset.toml"
@@ -760,6 +765,9 @@ def test_tune_refuses_an_out_whose_scenario_would_overwrite_one_it_did_not_write
     r = run_cli("tune", str(scenario), "--out", str(tmp_path / "mine.json"), "--generations", "1", cwd=ROOT)
     assert r.returncode == 2 and "which scbw tune did not write" in r.stderr
     assert (tmp_path / "mine.toml").read_text() == "# my notes\n" and not (tmp_path / "mine.json").exists()
+    (tmp_path / "other_mean.toml").write_text("# my notes\n")              # nor the mean's (OUT_mean.toml)
+    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "other.json"), "--generations", "1", cwd=ROOT)
+    assert r.returncode == 2 and "the search's mean" in r.stderr and not (tmp_path / "other.json").exists()
 
 
 def test_the_neighbour_term_counts_the_neighbours_that_fall_or_miss_features():
@@ -777,13 +785,20 @@ def test_the_neighbour_term_counts_the_neighbours_that_fall_or_miss_features():
 def test_the_neighbour_weight_prices_the_neighbour_term_with_the_searchs_seed(normal_walking, monkeypatch):
     """evaluate_robust adds neighbour_weight x the sum of neighbour_terms, run with the given count,
     spread, duration and seed (tune() passes its --seed, so every candidate meets the same draws)."""
+    import inspect
     from scbw_bringup import tune
 
-    monkeypatch.setattr(tune, "evaluate", lambda p, *a, **w: (100.0, {"fell": False, "fall_time_s": None}))
+    signature = inspect.signature(tune.evaluate)
+
+    def evaluate(*args, **weights):         # evaluate() would refuse a keyword evaluate_robust did not take
+        signature.bind(*args, **weights)
+        return 100.0, {"fell": False, "fall_time_s": None}
+
+    monkeypatch.setattr(tune, "evaluate", evaluate)
     calls = []
 
     def terms(p, n, sigma, seed, duration):
-        calls.append((n, sigma, seed, duration))
+        calls.append((n, sigma, seed, duration, p.cerebrocerebellum.output_scale))
         return {"neighbour_falls": 0.25, "neighbour_features_missing": 0.5}
 
     monkeypatch.setattr(tune, "neighbour_terms", terms)
@@ -791,7 +806,11 @@ def test_the_neighbour_weight_prices_the_neighbour_term_with_the_searchs_seed(no
     cost, s = tune.evaluate_robust(normal_walking, 1.0, 1.2, False, neighbour_weight=1000.0, neighbours=5,
                                    neighbour_sigma=0.03, neighbour_seed=104, neighbour_duration=7.0)
     assert cost == pytest.approx(100.0 + 1000.0 * 0.75) and s["neighbours"]["neighbour_falls"] == 0.25
-    assert calls == [(5, 0.03, 104, 7.0)]
+    assert calls == [(5, 0.03, 104, 7.0, normal_walking.cerebrocerebellum.output_scale)]
+    weights = {"neighbour_weight": 1000.0, "neighbours": 5, "neighbour_sigma": 0.03, "neighbour_duration": 7.0}
+    assert tune._worker((normal_walking, {"cerebrocerebellum.output_scale": 3.25}, 1.0, 1.2, False, 0.0,
+                         tune.generation_weights(weights, 7, 2, True)))[0] == pytest.approx(850.0)
+    assert calls[-1] == (5, 0.03, [7, 3], 7.0, 3.25)          # around the candidate, with that generation's draws
 
 
 def test_the_neighbours_are_one_set_per_search_or_new_each_generation_with_neighbour_redraw():
@@ -817,9 +836,19 @@ def test_tune_refuses_neighbour_options_without_the_neighbour_weight(tmp_path):
     r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--generations", "1", "--neighbours", "4",
                 cwd=ROOT)
     assert r.returncode == 2 and "--neighbours" in r.stderr and "--neighbour-weight" in r.stderr
-    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--neighbour-redraw", cwd=ROOT)
+    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--generations", "1", "--neighbour-redraw",
+                cwd=ROOT)
     assert r.returncode == 2 and "--neighbour-redraw" in r.stderr and "Traceback" not in r.stderr
+    for flag, value in (("--neighbours", "0"), ("--neighbour-duration", "-1"), ("--neighbour-sigma", "0")):
+        r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--generations", "1",
+                    "--neighbour-weight", "10", flag, value, cwd=ROOT)
+        assert r.returncode == 2 and flag in r.stderr and "Traceback" not in r.stderr, (flag, r.stderr)
+    tied = tmp_path / "tune_tied.toml"
+    tied.write_text('name = "tune_tied"\n[free]\n"muscles.Theta_eq[*]" = [-0.3, 0.0]\n')
+    r = run_cli("tune", str(tied), "--out", str(tmp_path / "t.json"), "--generations", "1", "--neighbour-weight", "10",
+                cwd=ROOT)
+    assert r.returncode == 2 and "muscles.Theta_eq[*]" in r.stderr and "Traceback" not in r.stderr, r.stderr
     assert "Traceback" not in r.stderr and not (tmp_path / "t.json").exists()
-    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--neighbour-weight", "10",
-                "--neighbour-sigma", "1.5", cwd=ROOT)
+    r = run_cli("tune", str(scenario), "--out", str(tmp_path / "t.json"), "--generations", "1", "--neighbour-weight",
+                "10", "--neighbour-sigma", "1.5", cwd=ROOT)
     assert r.returncode == 2 and "--neighbour-sigma" in r.stderr and "Traceback" not in r.stderr

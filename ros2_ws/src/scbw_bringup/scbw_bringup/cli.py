@@ -498,11 +498,16 @@ def cmd_tune(args) -> int:
     if given and not args.neighbour_weight:
         raise ParamError(f"{', '.join(given)}: these set the neighbour term, which is off; give --neighbour-weight W "
                          "(> 0) as well")
+    tied = [key for key in params.free if "[*]" in key]
+    if args.neighbour_weight and tied:
+        raise ParamError(f"--neighbour-weight: {args.scenario}'s [free] table ties a vector ('{tied[0]}'), which has no "
+                         "one value for a neighbour to move (scbw sweep --random refuses it too)")
     if args.out.suffix == ".toml":
         raise ParamError(f"--out {args.out}: give a .json name; the best candidate's scenario is written beside it "
                          "with .toml")
     try:
         best_scenario_path(params, args.out)
+        best_scenario_path(params, args.out, mean=True)
     except ValueError as exc:
         raise ParamError(str(exc)) from None
     names = (flag[2:].replace("-", "_") for flag, _, _ in TUNE_TERM_WEIGHTS)    # --knee-weight -> knee_weight

@@ -31,6 +31,9 @@ LOOP_KEYS = ("cerebrocerebellum.output_scale", "vestibulospinal.output_scale")  
 NEIGHBOURS = 8               # neighbour_terms' settings per candidate, unless the search says (--neighbours)
 NEIGHBOUR_SIGMA = 0.02       # their spread in the search's coordinates (--neighbour-sigma), stage 101's --sigma
 NEIGHBOUR_DURATION_S = 10.0  # s each runs (--neighbour-duration): most falls of a fit's neighbours come by then
+                             # (the default's 24 draws of `scbw sweep --random 24 --sigma 0.02`: 20 fall within 12 s,
+                             # all of them within 10 s)
+NEIGHBOUR_SEED = 1           # the draws' seed when evaluate_robust is not given one (tune() gives its --seed)
 
 
 def posture_terms(params: Params, q: np.ndarray, grf_y: np.ndarray) -> dict:
@@ -459,8 +462,8 @@ def neighbour_terms(params: Params, n: int, sigma: float, seed: int | list[int],
     around params, each moving every value of its [free] table at once by sigma in the search's
     coordinates (sweep.random_settings, the draws of `scbw sweep --random N --sigma S --seed SEED`;
     the same seed gives every candidate of a search the same directions, so their costs compare),
-    each run headless for `duration` s from Appendix C's start (seed: an int, or a list of them, as
-    numpy's default_rng takes: tune.generation_weights). neighbour_falls: the fraction of the
+    each run headless for `duration` s from Appendix C's start, at the candidate's dt (not at dt/2 under
+    --dt-halving; seed: an int, or a list of them, as numpy's default_rng takes: tune.generation_weights). neighbour_falls: the fraction of the
     n runs that fall; neighbour_features_missing: the mean over the n of the fraction of Section
     3.1's five features (gait_features.FEATURES) missing on their last FEATURE_STRIDES right strides,
     counted per stride, all five for a run that falls or has no complete stride. A fit on a narrow
@@ -484,7 +487,8 @@ def neighbour_terms(params: Params, n: int, sigma: float, seed: int | list[int],
             sim.close()
         falls.append(1.0 if sim.fell else 0.0)
         checks = [gf.feature_checks(f) for f in strides]
-        missing.append(float(np.mean([1.0 - np.mean([c[k] for c in checks]) for k in gf.FEATURES])) if checks else 1.0)
+        missing.append(float(np.mean([1.0 - np.mean([c[k] for c in checks]) for k in gf.FEATURES])) if checks
+                       else NO_STRIDE_MISS)
     return {"neighbour_falls": float(np.mean(falls)), "neighbour_features_missing": float(np.mean(missing))}
 
 
@@ -666,14 +670,14 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     averaged ("loops_by_start" has each), and added to the mean: a gait that needs a loop from one
     start can walk on without it from another (tuning stage 81). With neighbour_weight, plus that
     weight x the sum of neighbour_terms(params, neighbours, neighbour_sigma, neighbour_seed,
-    neighbour_duration) (its defaults NEIGHBOURS, NEIGHBOUR_SIGMA, 1, NEIGHBOUR_DURATION_S): a gait
+    neighbour_duration) (its defaults NEIGHBOURS, NEIGHBOUR_SIGMA, NEIGHBOUR_SEED, NEIGHBOUR_DURATION_S): a gait
     that walks only on a narrow peak of the parameters pays for it (tuning stage 104)."""
     loop_weight = weights.pop("loop_weight", 0.0)
     loop_all_starts = weights.pop("loop_all_starts", False)
     neighbour_weight = weights.pop("neighbour_weight", 0.0)
     neighbours = weights.pop("neighbours", NEIGHBOURS)
     neighbour_sigma = weights.pop("neighbour_sigma", NEIGHBOUR_SIGMA)
-    neighbour_seed = weights.pop("neighbour_seed", 1)
+    neighbour_seed = weights.pop("neighbour_seed", NEIGHBOUR_SEED)
     neighbour_duration = weights.pop("neighbour_duration", NEIGHBOUR_DURATION_S)
     runs = []
     starts = perturbed_starts(params, start_perturbation)
@@ -761,30 +765,42 @@ def scenario_text(params: Params, values: dict, name: str, description: str, hea
 WRITTEN_BY = "Written by scbw tune (scbw_bringup.tune.write_best)"     # the first line of the scenario it writes
 
 
-def best_scenario_path(params: Params, out: Path) -> Path:
-    """Where write_best puts the scenario of the best candidate: `out` with .toml. Raises ValueError
-    when that would overwrite the tuned scenario or a file scbw tune did not write."""
-    path = out.with_suffix(".toml")
+MEAN_SUFFIX = "_mean"         # write_best: OUT_mean.toml, the scenario of the search's mean
+
+
+def best_scenario_path(params: Params, out: Path, mean: bool = False) -> Path:
+    """Where write_best puts the scenario of the best candidate: `out` with .toml (with mean, of the
+    search's mean: OUT_mean.toml). Raises ValueError when that would overwrite the tuned scenario or
+    a file scbw tune did not write."""
+    path = out.with_name(out.stem + MEAN_SUFFIX + ".toml") if mean else out.with_suffix(".toml")
+    what = "the search's mean" if mean else "the best candidate"
     if path.resolve() in {Path(f).resolve() for f in params.source_files}:
-        raise ValueError(f"--out {out}: the best candidate's scenario would go to {path}, the scenario being "
+        raise ValueError(f"--out {out}: {what}'s scenario would go to {path}, the scenario being "
                          "tuned; give another --out")
     if path.exists() and not path.read_text(errors="replace").startswith(f"# {WRITTEN_BY}"):
-        raise ValueError(f"--out {out}: the best candidate's scenario would overwrite {path}, which scbw tune did "
+        raise ValueError(f"--out {out}: {what}'s scenario would overwrite {path}, which scbw tune did "
                          "not write; give another --out")
     return path
 
 
 def write_best(params: Params, best: dict, out: Path) -> None:
-    """The best candidate so far: `out` (JSON: cost, values, summary, generation) and, beside it with
-    .toml, a scenario that runs it (`scbw run OUT.toml`) and can be tuned on."""
+    """The best candidate so far: `out` (JSON: cost, values, summary, generation, and the search's
+    mean_values after mean_generation) and, beside it with .toml, a scenario that runs it (`scbw run
+    OUT.toml`) and can be tuned on; and one of the mean, OUT_mean.toml (best_scenario_path)."""
     out.write_text(json.dumps(best, indent=2))
     gen = best.get("generation")
+    source = params.source_files[-1] if params.source_files else params.scenario_name
     best_scenario_path(params, out).write_text(scenario_text(
         params, best["values"], f"{params.scenario_name}_best",
         f"the best of scbw tune on {params.scenario_name}: cost {best['cost']:.2f}"
         + (f" in generation {gen + 1}" if gen is not None else ""),
-        header=f"{WRITTEN_BY} beside {out.name}, from the scenario\n"
-               f"{params.source_files[-1] if params.source_files else params.scenario_name}."))
+        header=f"{WRITTEN_BY} beside {out.name}, from the scenario\n{source}."))
+    if "mean_values" in best:
+        best_scenario_path(params, out, mean=True).write_text(scenario_text(
+            params, best["mean_values"], f"{params.scenario_name}{MEAN_SUFFIX}",
+            f"the search's mean of scbw tune on {params.scenario_name} after generation "
+            f"{best['mean_generation'] + 1} (not itself run by the search)",
+            header=f"{WRITTEN_BY} beside {out.name}, from the scenario\n{source}."))
 
 
 def generation_weights(weights: dict, seed: int, gen: int, neighbour_redraw: bool = False) -> dict:
@@ -835,9 +851,10 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
             improved = costs[i] < best["cost"]
             if improved:
                 best = {"cost": costs[i], "values": cands[i], "summary": results[i][1], "generation": gen}
-            # the search's mean after this generation: under a cost that is redrawn (neighbour_redraw) the
-            # lowest cost seen is partly luck, and the mean is CMA-ES's estimate of the best
-            best["mean_values"] = dict(zip(names, to_x(np.clip(es.mean, 0.0, 1.0)).tolist()))
+            # the search's mean after this generation, mapped into the bounds as cma maps candidates
+            # (xfavorite): under a cost that is redrawn (neighbour_redraw) the lowest cost seen is partly
+            # luck, and the mean is CMA-ES's estimate of the best
+            best["mean_values"] = dict(zip(names, to_x(np.asarray(es.result.xfavorite)).tolist()))   # in bounds
             best["mean_generation"] = gen
             if improved or (neighbour_redraw and "values" in best):
                 write_best(params, best, out)

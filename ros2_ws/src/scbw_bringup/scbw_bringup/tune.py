@@ -461,14 +461,14 @@ def neighbour_terms(params: Params, n: int, sigma: float, seed: int | list[int],
     """How much of a candidate's neighbourhood walks (docs/MODEL.md, Tuning: stage 104): n settings
     around params, each moving every value of its [free] table at once by sigma in the search's
     coordinates (sweep.random_settings, the draws of `scbw sweep --random N --sigma S --seed SEED`;
-    the same seed gives every candidate of a search the same directions, so their costs compare),
-    each run headless for `duration` s from Appendix C's start, at the candidate's dt (not at dt/2 under
-    --dt-halving; seed: an int, or a list of them, as numpy's default_rng takes: tune.generation_weights). neighbour_falls: the fraction of the
-    n runs that fall; neighbour_features_missing: the mean over the n of the fraction of Section
-    3.1's five features (gait_features.FEATURES) missing on their last FEATURE_STRIDES right strides,
-    counted per stride, all five for a run that falls or has no complete stride. A fit on a narrow
-    peak (stage 101's: 20 of 24 draws at sigma 0.02 fall) pays for it; one whose values can be moved
-    as a user would move them, and still walks, does not."""
+    the same seed gives every candidate of a search the same directions, so their costs compare; an
+    int, or a list of them, as numpy's default_rng takes: generation_weights), each run headless for
+    `duration` s from Appendix C's start, at the candidate's dt (not at dt/2 under --dt-halving).
+    neighbour_falls: the fraction of the n runs that fall; neighbour_features_missing: the mean over
+    the n of the fraction of Section 3.1's five features (gait_features.FEATURES) missing on their
+    last FEATURE_STRIDES right strides, counted per stride, all five for a run that falls or has no
+    complete stride. A fit on a narrow peak (stage 101's: 20 of 24 draws at sigma 0.02 fall) pays
+    for it; one whose values can be moved as a user would move them, and still walks, does not."""
     from scbw_body.kinematics import leg_angles
     from . import gait_features as gf
     from .headless import Simulation
@@ -670,8 +670,9 @@ def evaluate_robust(params: Params, duration: float, target_speed: float, dt_hal
     averaged ("loops_by_start" has each), and added to the mean: a gait that needs a loop from one
     start can walk on without it from another (tuning stage 81). With neighbour_weight, plus that
     weight x the sum of neighbour_terms(params, neighbours, neighbour_sigma, neighbour_seed,
-    neighbour_duration) (its defaults NEIGHBOURS, NEIGHBOUR_SIGMA, NEIGHBOUR_SEED, NEIGHBOUR_DURATION_S): a gait
-    that walks only on a narrow peak of the parameters pays for it (tuning stage 104)."""
+    neighbour_duration) (its defaults NEIGHBOURS, NEIGHBOUR_SIGMA, NEIGHBOUR_SEED,
+    NEIGHBOUR_DURATION_S): a gait that walks only on a narrow peak of the parameters pays for it
+    (tuning stage 104)."""
     loop_weight = weights.pop("loop_weight", 0.0)
     loop_all_starts = weights.pop("loop_all_starts", False)
     neighbour_weight = weights.pop("neighbour_weight", 0.0)

@@ -115,11 +115,11 @@ def settings(specs: list[tuple[str, list[float]]], grid: bool) -> list[dict]:
     return [{}] + [{k: v} for k, values in specs for v in values]
 
 
-def _run_one(args) -> dict:
+def run_setting(params: Params, duration: float) -> dict:
     """One headless run of one setting from one start (the objects and summary of run.run_headless):
     the keys of SUMMARY_KEYS and gait_features, Section 3.1's features of its last three right
-    strides as `scbw report` gives them (gait_features.features_summary; None without a stride)."""
-    params, duration = args
+    strides as `scbw report` gives them (gait_features.features_summary; None without a stride).
+    Also what tune.neighbour_terms runs for each neighbour."""
     sim = Simulation(params, keep_muscles=False)
     try:
         sim.run(duration)
@@ -130,6 +130,11 @@ def _run_one(args) -> dict:
     finally:
         sim.close()
     return {**{k: s[k] for k in SUMMARY_KEYS}, "gait_features": features}
+
+
+def _run_one(args) -> dict:
+    """run_setting of one (params, duration) job of sweep's pool."""
+    return run_setting(*args)
 
 
 def features_met(run: dict) -> int | None:

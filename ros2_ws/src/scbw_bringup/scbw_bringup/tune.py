@@ -466,28 +466,18 @@ def neighbour_terms(params: Params, n: int, sigma: float, seed: int | list[int],
     `duration` s from Appendix C's start, at the candidate's dt (not at dt/2 under --dt-halving).
     neighbour_falls: the fraction of the n runs that fall; neighbour_features_missing: the mean over
     the n of the fraction of Section 3.1's five features (gait_features.FEATURES) missing on their
-    last FEATURE_STRIDES right strides, counted per stride, all five for a run that falls or has no
-    complete stride. A fit on a narrow peak (stage 101's: 20 of 24 draws at sigma 0.02 fall) pays
-    for it; one whose values can be moved as a user would move them, and still walks, does not."""
-    from scbw_body.kinematics import leg_angles
-    from . import gait_features as gf
-    from .headless import Simulation
-    from .sweep import random_settings
+    last three right strides, counted per stride (sweep.run_setting, as `scbw sweep` reports them),
+    all five for a run that falls or has no complete stride. A fit on a narrow peak (stage 101's: 20
+    of 24 draws at sigma 0.02 fall) pays for it; one whose values can be moved as a user would move
+    them, and still walks, does not."""
+    from .sweep import random_settings, run_setting
 
     falls, missing = [], []
     for values in random_settings(params, n, sigma, seed):
-        sim = Simulation(params.with_values(values, origin="tuning: a neighbour of the candidate"),
-                         keep_muscles=False)
-        try:
-            sim.run(duration)
-            a = sim.rec.arrays()
-            strides = [] if sim.fell else gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight,
-                                                          sim.dt, last=FEATURE_STRIDES)
-        finally:
-            sim.close()
-        falls.append(1.0 if sim.fell else 0.0)
-        checks = [gf.feature_checks(f) for f in strides]
-        missing.append(float(np.mean([1.0 - np.mean([c[k] for c in checks]) for k in gf.FEATURES])) if checks
+        run = run_setting(params.with_values(values, origin="tuning: a neighbour of the candidate"), duration)
+        features = None if run["fell"] else run["gait_features"]      # a fall misses all five
+        falls.append(1.0 if run["fell"] else 0.0)
+        missing.append(1.0 - float(np.mean(list(features["fraction_of_strides_with"].values()))) if features
                        else NO_STRIDE_MISS)
     return {"neighbour_falls": float(np.mean(falls)), "neighbour_features_missing": float(np.mean(missing))}
 

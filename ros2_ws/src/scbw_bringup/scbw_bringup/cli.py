@@ -498,10 +498,9 @@ def cmd_tune(args) -> int:
     if given and not args.neighbour_weight:
         raise ParamError(f"{', '.join(given)}: these set the neighbour term, which is off; give --neighbour-weight W "
                          "(> 0) as well")
-    tied = [key for key in params.free if "[*]" in key]
-    if args.neighbour_weight and tied:
-        raise ParamError(f"--neighbour-weight: {args.scenario}'s [free] table ties a vector ('{tied[0]}'), which has no "
-                         "one value for a neighbour to move (scbw sweep --random refuses it too)")
+    if args.neighbour_weight:
+        from .sweep import movable_free_keys
+        movable_free_keys(params, "--neighbour-weight")       # the neighbours move each [free] value (no tied vector)
     if args.out.suffix == ".toml":
         raise ParamError(f"--out {args.out}: give a .json name; the best candidate's scenario is written beside it "
                          "with .toml")

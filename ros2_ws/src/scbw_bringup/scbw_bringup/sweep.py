@@ -67,17 +67,25 @@ def parse_numbers(text: str, what: str, positive: bool = False, origin: str = "s
     return out
 
 
+def movable_free_keys(params: Params, origin: str) -> list[str]:
+    """The keys of the scenario's [free] table, each one value that a sweep or a neighbour can move;
+    ParamError (naming `origin`) without a table, or for a tied vector ("section.key[*]")."""
+    if not params.free:
+        raise ParamError(f"{origin}: {params.scenario_name} has no [free] table (give one with --free-table)")
+    for key in params.free:
+        if "[*]" in key:
+            raise ParamError(f"{origin}: '{key}': a tied vector has no one value to move")
+    return list(params.free)
+
+
 def free_specs(params: Params, factors: list[float], offsets: list[float]) -> list[tuple[str, list[float]]]:
     """A one-at-a-time sensitivity sweep of the scenario's [free] values (`scbw sweep --free`):
     a value whose [free] range lies in x >= 0 (scales, gains, weights) is multiplied by each of
     `factors`; one whose range reaches below 0 (angles, signed gains, phases) is moved by -d and
     +d for each d of `offsets`. Values are not held to the [free] bounds."""
-    if not params.free:
-        raise ParamError(f"sweep --free: {params.scenario_name} has no [free] table (give one with --free-table)")
     specs = []
-    for key, (lo, _) in params.free.items():
-        if "[*]" in key:
-            raise ParamError(f"sweep --free: '{key}': a tied vector has no one value to move")
+    for key in movable_free_keys(params, "sweep --free"):
+        lo = params.free[key][0]
         x = _current(params, key)
         values = [x * f for f in factors] if lo >= 0.0 else sorted(x + sign * d for d in offsets for sign in (-1, 1))
         specs.append((key, values))
@@ -90,12 +98,7 @@ def random_settings(params: Params, n: int, sigma: float, seed: int | list[int])
     mapped to [0, 1], in log scale where it spans a factor of 20 or more), z drawn from N(0, 1) and
     the coordinate clipped to [0, 1]: sigma is in the units of `scbw tune --sigma`. The draws depend
     on seed alone; the scenario unchanged is not among them (sweep puts it first)."""
-    if not params.free:
-        raise ParamError(f"sweep --random: {params.scenario_name} has no [free] table (give one with --free-table)")
-    for key in params.free:
-        if "[*]" in key:
-            raise ParamError(f"sweep --random: '{key}': a tied vector has no one value to move")
-    keys = list(params.free)
+    keys = movable_free_keys(params, "sweep --random")
     to_x, z0 = unit_coordinates(params)
     rng = np.random.default_rng(seed)
     out = []

@@ -17,8 +17,9 @@ from conftest import ROOT
 from scbw_bringup.graph_io import open_channels
 from scbw_bringup.reading import muscle_run, read_messages
 from scbw_body.anthropometry import from_params
-from scbw_bringup.report import (com_channel, events, knee_loading, knee_loading_metrics, load_run, normative_joint,
-                                 report, strides)
+from scbw_bringup import foot_slip as fs
+from scbw_bringup.report import (com_channel, events, foot_slip, knee_loading, knee_loading_metrics, load_run,
+                                 normative_joint, report, strides)
 from scbw_bringup.run import run_headless
 from scbw_core.params import load_scenario
 from scbw_core import messages as M
@@ -147,6 +148,54 @@ def test_the_knee_loading_measures_follow_the_ground_reaction_and_the_foot(tmp_p
     assert 0.97 < m["heel_share_of_first_load"] < 0.99
     assert 0.01 < m["heel_rocker_miss"] < 0.03                   # the toe's 10 N of 0.6-1.0 BW, over 5 % of the stride
     assert np.all(np.isnan(loading["heel_share"][cyc[0][1] + 10:cyc[0][2] - 10]))      # swing: no load
+
+
+@pytest.mark.parametrize("speed", [1.25, -0.4])
+def test_foot_slip_of_a_body_gliding_on_its_feet(tmp_path, params, speed):
+    """A made-up stance whose legs stay straight while the hip moves at `speed`: both feet glide with it,
+    so each loaded point of the right foot slides by speed x stance x period per stride, forwards or
+    backwards, at `speed`; the swing, unloaded, counts nothing."""
+    zero = {j: np.zeros(51) for j in ("hip", "knee", "ankle")}
+    path = synthetic_recording(tmp_path / "glide.mcap", params, period=1.0, stance=0.6, speed=speed, joint_curves=zero)
+    run = load_run(path)
+    cyc = strides(events(run), 0)[-3:]
+    assert len(cyc) == 3
+    m = foot_slip(run, cyc)
+    slide = abs(speed) * 0.6 * 1.0
+    for point in ("heel", "toe"):
+        moved, still = (("forward", "back") if speed > 0 else ("back", "forward"))
+        assert m[f"{point}_{moved}_m_per_stride"] == pytest.approx(slide, abs=2 * abs(speed) * DT)
+        assert m[f"{point}_{still}_m_per_stride"] == 0.0
+        assert m[f"{point}_peak_back_speed_mps"] == pytest.approx(max(0.0, -speed), abs=1e-9)
+    assert fs.foot_slip(None, run.q, run.qd, run.grf_y, run.dt, []) is None
+
+
+def test_foot_slip_is_the_loaded_points_own_displacement_and_the_default_toe_slides_back(tmp_path):
+    """On a real walk the slide is what the loaded heel and toe moved over the ground: their integrated
+    velocity equals their recorded positions' step-by-step change over the same samples (to 0.5 mm per
+    stride; the integrator advances a position with the step's new velocity). And the default's toe slides
+    backwards at push-off, several centimetres per stride, ten times its heel (docs/MODEL.md, Findings:
+    "The stance toe slides back at push-off"), which the report shows."""
+    from scbw_body.kinematics import PlanarKinematics
+
+    path = tmp_path / "walk.mcap"
+    run_headless(load_scenario("normal_walking"), 8.0, progress=False, out=path)
+    run = load_run(path)
+    cyc = strides(events(run), 0)[-5:]
+    assert len(cyc) == 5
+    kin = PlanarKinematics(from_params(run.params))
+    for a, _, c in cyc:
+        v = fs.point_velocities(kin, run.q, run.qd, np.arange(a, c))
+        x = np.array([kin.contact_points(run.q[k], run.qd[k])[0][:2, 0] for k in range(a - 1, c)])
+        for j in (0, 1):                                                   # right heel, right toe
+            loaded = run.grf_y[a:c, j] > fs.LOAD_N
+            assert loaded.sum() > 0.2 * (c - a)
+            assert np.sum(v[a:c, j][loaded]) * run.dt == pytest.approx(np.diff(x[:, j])[loaded].sum(), abs=5e-4)
+    m = report(path, tmp_path / "rep")
+    slip = m["foot_slip"]
+    assert slip["toe_back_m_per_stride"] > 0.03 and slip["toe_peak_back_speed_mps"] > 0.3
+    assert slip["toe_back_m_per_stride"] > 5 * slip["heel_back_m_per_stride"]
+    assert "toe_back_m_per_stride" in (tmp_path / "rep" / "index.html").read_text()
 
 
 def test_the_com_channel_is_recomputed_from_a_recording_to_the_bit(tmp_path):

@@ -1,9 +1,9 @@
 """`scbw report RUN.mcap [--out DIR] [--compare OTHER.mcap]`: the paper's figures (Figs. 4-7)
 and gait metrics of a recording, beside normative human data, as PNGs, metrics.json and an
-index.html page; and two analyses of the stance knee (docs/MODEL.md, Findings: the knee in its
-lock): the cerebro-cerebellar COM channel recomputed from the recorded body states (com_channel),
-and how the ground loads the knee (knee_loading). It reads the file only, so it works on replays
-and on files made elsewhere.
+index.html page; two analyses of the stance knee (docs/MODEL.md, Findings: the knee in its lock):
+the cerebro-cerebellar COM channel recomputed from the recorded body states (com_channel), and how
+the ground loads the knee (knee_loading); and how far the stance foot slides on the ground while
+loaded (foot_slip). It reads the file only, so it works on replays and on files made elsewhere.
 
 Sign conventions: the model's joint angles (Eq. 18) become clinical ones for every
 comparison with normative data: hip = thigh flexion from the vertical (the model's
@@ -28,6 +28,7 @@ from scbw_core import messages as M
 from scbw_core.params import PROJECT_ROOT, ParamError, load_params
 
 from . import gait
+from . import foot_slip as fs
 from . import knee_loading as kl
 from .reading import RecordingError, body_run, muscle_run, read_messages, windows
 
@@ -453,6 +454,15 @@ def knee_loading(run: Run, cyc) -> dict:
     return out
 
 
+def foot_slip(run: Run, cyc) -> dict | None:
+    """foot_slip.foot_slip of the recording's right strides cyc: how far the right heel and toe slide on
+    the ground while loaded (m per stride, backwards and forwards) and how fast backwards (m/s)."""
+    from scbw_body.anthropometry import from_params
+    from scbw_body.kinematics import PlanarKinematics
+
+    return fs.foot_slip(PlanarKinematics(from_params(run.params)), run.q, run.qd, run.grf_y, run.dt, cyc)
+
+
 def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
     """The right knee and foot at heel strike and through loading response, means over the strides cyc
     (knee_loading's signals): the knee's flexion and the ankle's dorsiflexion at heel strike (clinical
@@ -817,6 +827,7 @@ def report(path, out_dir, other_path=None, speed: str | None = None, log=None) -
     m["com_channel"] = com_channel_metrics(cb, cyc)
     loading = knee_loading(run, cyc)
     m["knee_loading"] = knee_loading_metrics(run, loading, cyc)
+    m["foot_slip"] = foot_slip(run, cyc)
     figs = [fig_stick(run, cyc, out_dir, other), fig_stick_pulse(run, out_dir), fig_phase_planes(run, out_dir),
             fig_joint_angles(run, cyc, spd, out_dir, other), fig_activations(run, cyc, spd, out_dir),
             fig_grf(run, cyc, spd, out_dir), fig_pulses(run, cyc, out_dir), fig_com_channel(run, cb, cyc, out_dir),
@@ -849,6 +860,7 @@ def write_index(out_dir: Path, run: Run, m: dict, figs) -> None:
         feats += table_rows(gf["means"].items(), prefix="mean ")
     com = table_rows((m.get("com_channel") or {}).items())
     knee = table_rows((m.get("knee_loading") or {}).items())
+    slip = table_rows((m.get("foot_slip") or {}).items())
     com_missing = ("Not recomputed: the recording has no /scbw/initial_state, the history the delay lines start with."
                    if run.initial is None else "No complete right stride.")
     params = html.escape(json.dumps(run.params.as_dict(), indent=1))
@@ -874,6 +886,8 @@ Normative data: Schwartz et al. (2008), speed class {html.escape(m['normative_sp
 {f"<table>{com}</table>" if com else f"<p>{com_missing}</p>"}
 <h2>The right knee and foot at heel strike and in loading response (mean of the last strides)</h2>
 <table>{knee}</table>
+<h2>The right foot sliding on the ground while loaded (mean of the last strides; m per stride, m/s)</h2>
+<table>{slip}</table>
 <h2>Figures</h2>{imgs}
 <h2>Parameters</h2><pre>{params}</pre>
 </body></html>

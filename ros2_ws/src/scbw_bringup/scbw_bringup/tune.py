@@ -378,6 +378,20 @@ def strike_terms(strides: list[dict]) -> dict:
     return {"heel_retraction_mps": float(np.mean([max(0.0, -f["heel_strike_velocity_mps"][0]) for f in strides]))}
 
 
+def slip_terms(kin, q: np.ndarray, qd: np.ndarray, grf_y: np.ndarray, dt: float, right, fell: bool = False) -> dict:
+    """How far the right foot slides backwards on the ground while it carries load (docs/MODEL.md, Findings:
+    "The stance toe slides back at push-off"; foot_slip.foot_slip): heel_back_m and toe_back_m, the mean over
+    the right strides `right` (gait_features.right_strides) of how far each point slid backwards while loaded
+    (m per stride; the default's toe 0.088, its heel 0.007, over a 20-s run). A human stance foot does not slip, so the term is 0
+    then. A run that falls, or has no complete stride, misses each by NO_STRIDE_MISS."""
+    from . import foot_slip as fs
+
+    slip = None if fell else fs.foot_slip(kin, q, qd, grf_y, dt, right)
+    if slip is None:
+        return {"heel_back_m": NO_STRIDE_MISS, "toe_back_m": NO_STRIDE_MISS}
+    return {"heel_back_m": slip["heel_back_m_per_stride"], "toe_back_m": slip["toe_back_m_per_stride"]}
+
+
 def valley_terms(strides: list[dict], fell: bool = False) -> dict:
     """How far the ankle's deepest plantarflexion lies from the push-off valley of Section 3.1
     (docs/MODEL.md, Findings: with Eq. 7 as printed the swing foot drops in late swing, deeper than it
@@ -490,7 +504,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              count_weight: float = 0.0, knee_weight: float = 0.0, lock_weight: float = 0.0,
              loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
              strike_knee_weight: float = 0.0, support_weight: float = 0.0, flight_weight: float = 100.0,
-             loading_response_weight: float = 0.0, symmetry_weight: float = 0.0,
+             loading_response_weight: float = 0.0, symmetry_weight: float = 0.0, slip_weight: float = 0.0,
              falls_miss_features: bool = False, feature_strides: int = FEATURE_STRIDES) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
@@ -530,6 +544,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
            normative band from heel strike to the end of loading response)
          + symmetry_weight x symmetry_terms (m by which the hip's place over the stance ankle differs between
            the legs: a limp)
+         + slip_weight x the sum of slip_terms (m per stride by which the right heel and toe slide backwards
+           while loaded)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     The feature, strike, propulsion-timing, valley, count, knee and whip terms read the last feature_strides right
     strides (FEATURE_STRIDES, 3, as stages 1-97 ran; more prices a feature that comes and goes over the walk,
@@ -578,7 +594,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["lock"] = lock_terms(params, a["q"], a["qd"], a["grf_y"], sim.weight, sim.body.anth.leg_length, s["fell"])
         if whip_weight:
             s["whip"] = whip_terms(params, strides, target_speed, s["fell"])
-        if loading_weight or landing_weight or strike_knee_weight or support_weight or loading_response_weight:
+        if loading_weight or landing_weight or strike_knee_weight or support_weight or loading_response_weight \
+                or slip_weight:
             # the last FEATURE_STRIDES right strides, found once (these terms do not take feature_strides)
             right = gf.right_strides(a["grf_y"], sim.dt, FEATURE_STRIDES)
         if loading_weight or landing_weight:   # how the stance knee is loaded, measured once for both terms
@@ -596,6 +613,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["loading_response"] = loading_response_terms(params, a["q"], right, target_speed, s["fell"])
         if symmetry_weight:
             s["symmetry"] = symmetry_terms(sim.body.kin, a["q"], a["grf_y"], s["fell"])
+        if slip_weight:
+            s["slip"] = slip_terms(sim.body.kin, a["q"], a["qd"], a["grf_y"], sim.dt, right, s["fell"])
     finally:
         sim.close()
     t_end = s["fall_time_s"] if s["fell"] else duration
@@ -610,7 +629,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
               ("valley", valley_weight), ("counts", count_weight), ("knee", knee_weight),
               ("lock", lock_weight), ("loading", loading_weight), ("landing", landing_weight),
               ("whip", whip_weight), ("strike_knee", strike_knee_weight), ("support", support_weight),
-              ("loading_response", loading_response_weight), ("symmetry", symmetry_weight))
+              ("loading_response", loading_response_weight), ("symmetry", symmetry_weight),
+              ("slip", slip_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

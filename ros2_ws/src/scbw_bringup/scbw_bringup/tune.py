@@ -382,8 +382,8 @@ def slip_terms(kin, q: np.ndarray, qd: np.ndarray, grf_y: np.ndarray, dt: float,
     """How far the right foot slides backwards on the ground while it carries load (docs/MODEL.md, Findings:
     "The stance toe slides back at push-off"; foot_slip.foot_slip): heel_back_m and toe_back_m, the mean over
     the right strides `right` (gait_features.right_strides) of how far each point slid backwards while loaded
-    (m per stride; the default's toe 0.088, its heel 0.007, over a 20-s run). A human stance foot does not slip, so the term is 0
-    then. A run that falls, or has no complete stride, misses each by NO_STRIDE_MISS."""
+    (m per stride; the default's toe 0.088, its heel 0.007, over a 20-s run). A human stance foot does not
+    slip, so the term is 0 then. A run that falls, or has no complete stride, misses each by NO_STRIDE_MISS."""
     from . import foot_slip as fs
 
     slip = None if fell else fs.foot_slip(kin, q, qd, grf_y, dt, right)

@@ -18,8 +18,8 @@ from scbw_bringup.graph_io import open_channels
 from scbw_bringup.reading import muscle_run, read_messages
 from scbw_body.anthropometry import from_params
 from scbw_bringup import foot_slip as fs
-from scbw_bringup.report import (com_channel, events, foot_slip, knee_loading, knee_loading_metrics, load_run,
-                                 normative_joint, report, strides)
+from scbw_bringup.report import (com_channel, events, knee_loading, knee_loading_metrics, load_run, normative_joint,
+                                 report, strides)
 from scbw_bringup.run import run_headless
 from scbw_core.params import load_scenario
 from scbw_core import messages as M
@@ -151,50 +151,66 @@ def test_the_knee_loading_measures_follow_the_ground_reaction_and_the_foot(tmp_p
 
 
 @pytest.mark.parametrize("speed", [1.25, -0.4])
-def test_foot_slip_of_a_body_gliding_on_its_feet(tmp_path, params, speed):
-    """A made-up stance whose legs stay straight while the hip moves at `speed`: both feet glide with it,
-    so each loaded point of the right foot slides by speed x stance x period per stride, forwards or
-    backwards, at `speed`; the swing, unloaded, counts nothing."""
-    zero = {j: np.zeros(51) for j in ("hip", "knee", "ankle")}
-    path = synthetic_recording(tmp_path / "glide.mcap", params, period=1.0, stance=0.6, speed=speed, joint_curves=zero)
-    run = load_run(path)
-    cyc = strides(events(run), 0)[-3:]
-    assert len(cyc) == 3
-    m = foot_slip(run, cyc)
-    slide = abs(speed) * 0.6 * 1.0
-    for point in ("heel", "toe"):
-        moved, still = (("forward", "back") if speed > 0 else ("back", "forward"))
-        assert m[f"{point}_{moved}_m_per_stride"] == pytest.approx(slide, abs=2 * abs(speed) * DT)
-        assert m[f"{point}_{still}_m_per_stride"] == 0.0
-        assert m[f"{point}_peak_back_speed_mps"] == pytest.approx(max(0.0, -speed), abs=1e-9)
-    assert fs.foot_slip(None, run.q, run.qd, run.grf_y, run.dt, []) is None
-
-
-def test_foot_slip_is_the_loaded_points_own_displacement_and_the_default_toe_slides_back(tmp_path):
-    """On a real walk the slide is what the loaded heel and toe moved over the ground: their integrated
-    velocity equals their recorded positions' step-by-step change over the same samples (to 0.5 mm per
-    stride; the integrator advances a position with the step's new velocity). And the default's toe slides
-    backwards at push-off, several centimetres per stride, ten times its heel (docs/MODEL.md, Findings:
-    "The stance toe slides back at push-off"), which the report shows."""
+def test_foot_slip_counts_the_right_foot_while_eq_31_acts(params, speed):
+    """A made-up body gliding upright at `speed`, so every contact point moves at `speed`. Per 1000-sample
+    stride the right heel is loaded over 600 samples and stuck (an Eq. 30 force, 0.3 F_gy), the right toe
+    loaded over the last 300 of them and sliding (Eq. 31's -mu_k F_gy sgn(v)) over the last 150; the left
+    foot slides throughout. Only the right toe's 150 sliding samples count: |speed| x 150 dt per stride, in
+    the direction it moves, for 150 dt; the stuck heel and the left foot count nothing."""
     from scbw_body.kinematics import PlanarKinematics
 
+    kin = PlanarKinematics(from_params(params))
+    mu_k = params.ground.mu_k
+    n = 3000
+    q, qd = np.zeros((n, 9)), np.zeros((n, 9))
+    q[:, 0], q[:, 1], qd[:, 0] = speed * np.arange(n) * DT, 0.95, speed
+    grf_x, grf_y = np.zeros((n, 4)), np.zeros((n, 4))
+    strides_ = [(a, a + 600, a + 1000) for a in range(0, n, 1000)]
+    kinetic = -mu_k * np.sign(speed)
+    for a, o, _ in strides_:
+        grf_y[a:o, 0], grf_x[a:o, 0] = 500.0, 0.3 * 500.0                       # right heel, stuck
+        grf_y[a + 300:o, 1], grf_x[a + 300:o, 1] = 300.0, 0.1 * 300.0           # right toe, stuck ...
+        grf_x[a + 450:o, 1] = kinetic * 300.0                                   # ... then sliding
+    grf_y[:, 2:], grf_x[:, 2:] = 400.0, kinetic * 400.0                         # the left foot slides throughout
+    assert fs.sliding(grf_x, grf_y, mu_k).sum(axis=0).tolist() == [0, 450, n, n]
+    m = fs.foot_slip(kin, q, qd, grf_x, grf_y, mu_k, DT, strides_)
+    moved, still = ("forward", "back") if speed > 0 else ("back", "forward")
+    assert m[f"toe_{moved}_m_per_stride"] == pytest.approx(abs(speed) * 150 * DT, rel=1e-12)
+    assert m[f"toe_{still}_m_per_stride"] == 0.0
+    assert m["toe_sliding_s_per_stride"] == pytest.approx(150 * DT)
+    assert m["toe_peak_back_speed_mps"] == pytest.approx(max(0.0, -speed), rel=1e-12)
+    assert m["heel_back_m_per_stride"] == m["heel_forward_m_per_stride"] == m["heel_sliding_s_per_stride"] == 0.0
+    assert fs.foot_slip(kin, q, qd, grf_x, grf_y, mu_k, DT, []) is None
+
+
+def test_foot_slip_reads_the_ground_models_own_sliding_and_the_default_toe_slides_back(tmp_path):
+    """On a real walk, stepped one step at a time: the samples whose recorded reaction is Eq. 31's are
+    exactly those at which the ground model (scbw_body.ground.ground_reaction) holds the loaded point sliding.
+    And the default's toe slides backwards at push-off, several centimetres per stride, ten times its heel
+    (docs/MODEL.md, Findings: "The stance toe slides back at push-off"), which the report shows."""
+    from scbw_body.ground import IN_CONTACT, SLIDING
+    from scbw_bringup.headless import Simulation
+
+    p = load_scenario("normal_walking")
+    sim = Simulation(p, keep_muscles=False)
+    n = int(round(4.0 / p.simulation.dt))
+    state = np.empty((n, 4), bool)
+    for k in range(n):
+        sim.step_window(1)
+        g = sim.body.ground.state
+        state[k] = (g[:, SLIDING] != 0) & (g[:, IN_CONTACT] != 0)
+    a = sim.rec.arrays()
+    sim.close()
+    slides = fs.sliding(a["grf_x"], a["grf_y"], p.ground.mu_k)
+    assert np.array_equal(slides, state & (a["grf_y"] > 0))
+    assert slides[:, 1].sum() > 500 and slides[:, 0].sum() > 50           # both toes and heels slide at times
     path = tmp_path / "walk.mcap"
-    run_headless(load_scenario("normal_walking"), 8.0, progress=False, out=path)
-    run = load_run(path)
-    cyc = strides(events(run), 0)[-5:]
-    assert len(cyc) == 5
-    kin = PlanarKinematics(from_params(run.params))
-    for a, _, c in cyc:
-        v = fs.point_velocities(kin, run.q, run.qd, np.arange(a, c))
-        x = np.array([kin.contact_points(run.q[k], run.qd[k])[0][:2, 0] for k in range(a - 1, c)])
-        for j in (0, 1):                                                   # right heel, right toe
-            loaded = run.grf_y[a:c, j] > fs.LOAD_N
-            assert loaded.sum() > 0.2 * (c - a)
-            assert np.sum(v[a:c, j][loaded]) * run.dt == pytest.approx(np.diff(x[:, j])[loaded].sum(), abs=5e-4)
+    run_headless(p, 8.0, progress=False, out=path)
     m = report(path, tmp_path / "rep")
     slip = m["foot_slip"]
     assert slip["toe_back_m_per_stride"] > 0.03 and slip["toe_peak_back_speed_mps"] > 0.3
-    assert slip["toe_back_m_per_stride"] > 5 * slip["heel_back_m_per_stride"]
+    assert slip["toe_back_m_per_stride"] > 10 * slip["heel_back_m_per_stride"]
+    assert 0.0 < slip["toe_sliding_s_per_stride"] < 0.5 * m["stride_period_s"]
     assert "toe_back_m_per_stride" in (tmp_path / "rep" / "index.html").read_text()
 
 

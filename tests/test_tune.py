@@ -614,9 +614,9 @@ def test_the_symmetry_term_prices_a_limp():
 
 
 def test_the_slip_term_prices_the_stance_foot_sliding_back():
-    """slip_terms: how far the right heel and toe slide backwards while loaded, m per stride over the last three
-    right strides (foot_slip.foot_slip, which tests/test_report.py checks against known answers and recorded
-    positions). On the default the toe slides back several centimetres per stride at push-off, its heel far
+    """slip_terms: how far the right heel and toe slide backwards on the ground, m per stride over the last three
+    right strides (foot_slip.foot_slip, which tests/test_report.py checks against known answers and against the
+    ground model's own stick/slip state). On the default the toe slides back several centimetres per stride at push-off, its heel far
     less (docs/MODEL.md, Findings: "The stance toe slides back at push-off"); evaluate adds slip_weight times
     their sum; a fall, or no stride, misses each by NO_STRIDE_MISS."""
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, slip_terms
@@ -625,12 +625,12 @@ def test_the_slip_term_prices_the_stance_foot_sliding_back():
     base, _ = evaluate(p, 8.0, 1.2, rms_weight=0.0)
     cost, s = evaluate(p, 8.0, 1.2, rms_weight=0.0, slip_weight=1000.0)
     slip = s["slip"]
-    assert slip["toe_back_m"] > 0.03 and slip["toe_back_m"] > 5 * slip["heel_back_m"] >= 0.0
+    assert slip["toe_back_m"] > 0.03 and slip["toe_back_m"] > 10 * slip["heel_back_m"] >= 0.0
     assert cost - base == pytest.approx(1000.0 * (slip["toe_back_m"] + slip["heel_back_m"]))
     missed = {"heel_back_m": NO_STRIDE_MISS, "toe_back_m": NO_STRIDE_MISS}
-    q, grf_y = np.zeros((10, 9)), np.zeros((10, 4))
-    assert slip_terms(None, q, q, grf_y, 0.0005, []) == missed
-    assert slip_terms(None, q, q, grf_y, 0.0005, [(0, 5, 9)], fell=True) == missed
+    a = {"q": np.zeros((10, 9)), "qd": np.zeros((10, 9)), "grf_x": np.zeros((10, 4)), "grf_y": np.zeros((10, 4))}
+    assert slip_terms(p, None, a, 0.0005, []) == missed
+    assert slip_terms(p, None, a, 0.0005, [(0, 5, 9)], fell=True) == missed
 
 
 def test_feature_strides_reads_more_of_the_walk():

@@ -104,9 +104,9 @@ TUNE_TERM_WEIGHTS = (
      "differs between the right and the left leg, over the run's second half: a limp; a fall misses it by 1); "
      "0 = off"),
     ("--slip-weight", 0.0,
-     "weight of the slip term (m per stride by which the right heel and toe slide backwards on the ground "
-     "while they carry load, mean of the last three strides: the default's toe 0.088, its heel 0.007; a fall "
-     "misses each by 1); 0 = off"),
+     "weight of the slip term (m per stride by which the right heel and toe slide backwards on the ground, "
+     "Eq. 31's kinetic friction acting, mean of the last three strides: the default's toe 0.080, its heel "
+     "0.001; a foot held by static friction costs 0; a fall misses each by 1); 0 = off"),
     ("--flight-weight", 100.0,
      "cost of the fraction of the run's time with both feet off the ground (a flight phase: running or "
      "bouncing, not walking); default 100, as tuning stages 1-79 ran, so 0.5 %% of the time in flight costs 0.5"),

@@ -456,11 +456,13 @@ def knee_loading(run: Run, cyc) -> dict:
 
 def foot_slip(run: Run, cyc) -> dict | None:
     """foot_slip.foot_slip of the recording's right strides cyc: how far the right heel and toe slide on
-    the ground while loaded (m per stride, backwards and forwards) and how fast backwards (m/s)."""
+    the ground (Eq. 31's kinetic friction acting; m per stride, backwards and forwards), for how long (s),
+    and how fast backwards (m/s)."""
     from scbw_body.anthropometry import from_params
     from scbw_body.kinematics import PlanarKinematics
 
-    return fs.foot_slip(PlanarKinematics(from_params(run.params)), run.q, run.qd, run.grf_y, run.dt, cyc)
+    return fs.foot_slip(PlanarKinematics(from_params(run.params)), run.q, run.qd, run.grf_x, run.grf_y,
+                        run.params.ground.mu_k, run.dt, cyc)
 
 
 def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:
@@ -886,7 +888,7 @@ Normative data: Schwartz et al. (2008), speed class {html.escape(m['normative_sp
 {f"<table>{com}</table>" if com else f"<p>{com_missing}</p>"}
 <h2>The right knee and foot at heel strike and in loading response (mean of the last strides)</h2>
 <table>{knee}</table>
-<h2>The right foot sliding on the ground while loaded (mean of the last strides; m per stride, m/s)</h2>
+<h2>The right foot sliding on the ground, Eq. 31's kinetic friction acting (mean of the last strides; m and s per stride, m/s)</h2>
 <table>{slip}</table>
 <h2>Figures</h2>{imgs}
 <h2>Parameters</h2><pre>{params}</pre>

@@ -378,15 +378,16 @@ def strike_terms(strides: list[dict]) -> dict:
     return {"heel_retraction_mps": float(np.mean([max(0.0, -f["heel_strike_velocity_mps"][0]) for f in strides]))}
 
 
-def slip_terms(kin, q: np.ndarray, qd: np.ndarray, grf_y: np.ndarray, dt: float, right, fell: bool = False) -> dict:
-    """How far the right foot slides backwards on the ground while it carries load (docs/MODEL.md, Findings:
-    "The stance toe slides back at push-off"; foot_slip.foot_slip): heel_back_m and toe_back_m, the mean over
-    the right strides `right` (gait_features.right_strides) of how far each point slid backwards while loaded
-    (m per stride; the default's toe 0.088, its heel 0.007, over a 20-s run). A human stance foot does not
-    slip, so the term is 0 then. A run that falls, or has no complete stride, misses each by NO_STRIDE_MISS."""
+def slip_terms(params: Params, kin, a: dict, dt: float, right, fell: bool = False) -> dict:
+    """How far the right foot slides backwards on the ground (docs/MODEL.md, Findings: "The stance toe slides
+    back at push-off"; foot_slip.foot_slip, Eq. 31's kinetic friction acting): heel_back_m and toe_back_m, the
+    mean over the right strides `right` (gait_features.right_strides) of how far each point slid backwards
+    (m per stride; the default's toe 0.080, its heel 0.001, over a 20-s run). A stance foot held by static
+    friction (Eq. 30's spring) costs 0. A run that falls, or has no complete stride, misses each by
+    NO_STRIDE_MISS. a: the run's recorded arrays (q, qd, grf_x, grf_y)."""
     from . import foot_slip as fs
 
-    slip = None if fell else fs.foot_slip(kin, q, qd, grf_y, dt, right)
+    slip = None if fell else fs.foot_slip(kin, a["q"], a["qd"], a["grf_x"], a["grf_y"], params.ground.mu_k, dt, right)
     if slip is None:
         return {"heel_back_m": NO_STRIDE_MISS, "toe_back_m": NO_STRIDE_MISS}
     return {"heel_back_m": slip["heel_back_m_per_stride"], "toe_back_m": slip["toe_back_m_per_stride"]}
@@ -545,7 +546,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + symmetry_weight x symmetry_terms (m by which the hip's place over the stance ankle differs between
            the legs: a limp)
          + slip_weight x the sum of slip_terms (m per stride by which the right heel and toe slide backwards
-           while loaded)
+           on the ground, Eq. 31 acting)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
     The feature, strike, propulsion-timing, valley, count, knee and whip terms read the last feature_strides right
     strides (FEATURE_STRIDES, 3, as stages 1-97 ran; more prices a feature that comes and goes over the walk,
@@ -614,7 +615,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
         if symmetry_weight:
             s["symmetry"] = symmetry_terms(sim.body.kin, a["q"], a["grf_y"], s["fell"])
         if slip_weight:
-            s["slip"] = slip_terms(sim.body.kin, a["q"], a["qd"], a["grf_y"], sim.dt, right, s["fell"])
+            s["slip"] = slip_terms(params, sim.body.kin, a, sim.dt, right, s["fell"])
     finally:
         sim.close()
     t_end = s["fall_time_s"] if s["fell"] else duration

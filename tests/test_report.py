@@ -214,6 +214,31 @@ def test_foot_slip_reads_the_ground_models_own_sliding_and_the_default_toe_slide
     assert "toe_back_m_per_stride" in (tmp_path / "rep" / "index.html").read_text()
 
 
+def test_foot_slip_follows_a_change_of_the_friction_during_the_run(tmp_path):
+    """A run that changed Eq. 31's mu_k at 2.5 s (`scbw run --change`): the report reads sliding with the old
+    coefficient before the change and the new one after, so its samples are those where the recorded reaction
+    is Eq. 31's with the coefficient then in force."""
+    from scbw_bringup.report import mu_k_per_sample
+
+    path = tmp_path / "friction.mcap"
+    run_headless(load_scenario("normal_walking"), 5.0, progress=False, out=path, changes=[(2.5, {"ground.mu_k": 0.9})])
+    run = load_run(path)
+    mu = mu_k_per_sample(run)
+    assert mu.shape == (len(run.q), 1) and mu[4999, 0] == 0.6 and mu[5000, 0] == 0.9 and mu[-1, 0] == 0.9
+    slides = fs.sliding(run.grf_x, run.grf_y, mu)
+    assert slides[:5000, 1].sum() > 100 and slides[5000:, 1].sum() > 100           # the toes slide before and after
+    assert not fs.sliding(run.grf_x[5000:], run.grf_y[5000:], 0.6).any()            # no Eq. 31 force at the old mu_k
+    from scbw_body.kinematics import PlanarKinematics
+
+    kin = PlanarKinematics(from_params(run.params))
+    cyc = [c for c in strides(events(run), 0) if c[0] >= 5000]               # strides after the change
+    assert len(cyc) >= 2
+    reported = report(path, tmp_path / "rep")["foot_slip"]["toe_back_m_per_stride"]
+    after = fs.foot_slip(kin, run.q, run.qd, run.grf_x, run.grf_y, mu, run.dt, cyc)["toe_back_m_per_stride"]
+    assert reported > 0.02 and after > 0.02
+    assert fs.foot_slip(kin, run.q, run.qd, run.grf_x, run.grf_y, 0.6, run.dt, cyc)["toe_back_m_per_stride"] == 0.0
+
+
 def test_the_com_channel_is_recomputed_from_a_recording_to_the_bit(tmp_path):
     """`scbw report` replays the model's own supraspinal system on the recorded body states: its
     u_desc is the recorded /scbw/u_desc exactly, and its measures show the default's COM channel as

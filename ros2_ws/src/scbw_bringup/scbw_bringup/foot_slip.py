@@ -32,13 +32,14 @@ def point_velocities(kin, q: np.ndarray, qd: np.ndarray, rows) -> np.ndarray:
     return v
 
 
-def sliding(grf_x: np.ndarray, grf_y: np.ndarray, mu_k: float) -> np.ndarray:
+def sliding(grf_x: np.ndarray, grf_y: np.ndarray, mu_k) -> np.ndarray:
     """(n, 4) bool: the contact point slides at the sample, its horizontal reaction being Eq. 31's kinetic
-    friction (|F_gx| = mu_k F_gy, F_gy > 0). grf_x, grf_y (n, 4) [R heel, R toe, L heel, L toe] (N)."""
+    friction (|F_gx| = mu_k F_gy, F_gy > 0). grf_x, grf_y (n, 4) [R heel, R toe, L heel, L toe] (N); mu_k a
+    number or (n, 1), per sample (a run that changed it, report.mu_k_per_sample)."""
     return (grf_y > 0.0) & np.isclose(np.abs(grf_x), mu_k * grf_y, rtol=KINETIC_RTOL, atol=0.0)
 
 
-def foot_slip(kin, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, mu_k: float, dt: float,
+def foot_slip(kin, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: np.ndarray, mu_k, dt: float,
               strides) -> dict | None:
     """Per right stride (heel strike, toe-off, next strike) in `strides`, over [strike, next strike), for the
     right heel and the right toe: back_m and forward_m, how far the point slid backwards and forwards on
@@ -48,7 +49,7 @@ def foot_slip(kin, q: np.ndarray, qd: np.ndarray, grf_x: np.ndarray, grf_y: np.n
     (`<point>_back_m_per_stride`, `<point>_forward_m_per_stride`, `<point>_sliding_s_per_stride`,
     `<point>_peak_back_speed_mps`: the mean of the strides' peaks), or None without a stride.
     kin: scbw_body.kinematics.PlanarKinematics; q, qd (n, 9); grf_x, grf_y (n, 4) (N); mu_k: Eq. 31's
-    kinetic friction coefficient (params.ground.mu_k); dt (s)."""
+    kinetic friction coefficient (params.ground.mu_k), or (n, 1) per sample; dt (s)."""
     if not strides:
         return None
     rows = np.concatenate([np.arange(a, c) for a, _, c in strides])

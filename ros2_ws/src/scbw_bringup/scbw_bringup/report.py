@@ -454,6 +454,16 @@ def knee_loading(run: Run, cyc) -> dict:
     return out
 
 
+def mu_k_per_sample(run: Run) -> np.ndarray:
+    """(n, 1) Eq. 31's kinetic friction coefficient at each sample: the run's ground.mu_k, and from each
+    `scbw run --change` of it on, the changed value."""
+    mu = np.full((len(run.q), 1), float(run.params.ground.mu_k))
+    for step, values in sorted(run.changes, key=lambda c: c[0]):
+        if "ground.mu_k" in values:
+            mu[step:] = float(values["ground.mu_k"])
+    return mu
+
+
 def foot_slip(run: Run, cyc) -> dict | None:
     """foot_slip.foot_slip of the recording's right strides cyc: how far the right heel and toe slide on
     the ground (Eq. 31's kinetic friction acting; m per stride, backwards and forwards), for how long (s),
@@ -462,7 +472,7 @@ def foot_slip(run: Run, cyc) -> dict | None:
     from scbw_body.kinematics import PlanarKinematics
 
     return fs.foot_slip(PlanarKinematics(from_params(run.params)), run.q, run.qd, run.grf_x, run.grf_y,
-                        run.params.ground.mu_k, run.dt, cyc)
+                        mu_k_per_sample(run), run.dt, cyc)
 
 
 def knee_loading_metrics(run: Run, loading: dict, cyc) -> dict | None:

@@ -835,8 +835,10 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
     (neighbour_terms): the same directions for every candidate of the search; with neighbour_redraw,
     new ones each generation, seeded with [seed, generation + 1], the same for every candidate of that
     generation (stage 104's fit, searched with one set of 6, had none of its 6 fall and 11 of 24 other
-    draws). The JSON also has mean_values, the search's mean after its last generation (written every
-    generation with neighbour_redraw, where the lowest cost seen is partly a lucky draw)."""
+    draws). The JSON also has mean_values, the search's mean after generation mean_generation: with
+    neighbour_redraw, where the lowest cost seen is partly a lucky draw, the files are written every
+    generation, so that is the last one; without it, only when the best improves, so a search stopped
+    later keeps the mean of its last improving generation."""
     import cma
 
     neighbour_redraw = weights.pop("neighbour_redraw", False)

@@ -158,6 +158,31 @@ def test_one_generation_stays_in_bounds(tmp_path):
     assert "Traceback" not in bad.stderr
 
 
+def test_every_generation_writes_the_best_and_the_searchs_mean(tmp_path, monkeypatch):
+    """tune.tune rewrites its files after each generation, also one that does not improve on the best: each
+    candidate costs more than the one before (evaluate_robust replaced; the pool's one forked worker sees the
+    replacement and counts its calls), so the best stays generation 1's while the mean written is the last
+    generation's."""
+    import itertools
+
+    from scbw_bringup import tune
+
+    calls = itertools.count()
+    monkeypatch.setattr(tune, "evaluate_robust", lambda *a, **k: (7.0 + next(calls), {"fell": False}))
+    scenario = tmp_path / "tune_flat.toml"
+    scenario.write_text('name = "tune_flat"\n[free]\n"muscles.Theta_eq[1]" = [-0.4, 0.0]\n'
+                        '"cerebrocerebellum.output_scale" = [1.0, 100.0]\n')
+    out = tmp_path / "best.json"
+    seen = []
+    best = tune.tune(load_scenario(str(scenario)), 0.1, 3, 4, 0.2, 1, 1.2, out, workers=1,
+                     log=lambda line: seen.append((json.loads(out.read_text())["mean_generation"],
+                                                   load_scenario(str(tmp_path / "best_mean.toml")).muscles.Theta_eq[1])))
+    assert best["generation"] == 0 and best["cost"] == 7.0 and len(best["history"]) == 3     # its first candidate
+    assert [g for g, _ in seen] == [0, 1, 2]                    # on disk after each generation, improving or not
+    assert len({theta for _, theta in seen}) == 3               # and the mean file with it, as the mean moves
+    assert seen[-1][1] == best["mean_values"]["muscles.Theta_eq[1]"]
+
+
 def test_the_speed_weight_prices_each_m_per_s_away_from_the_target(normal_walking):
     from scbw_bringup.tune import evaluate
 

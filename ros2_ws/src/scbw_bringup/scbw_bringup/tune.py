@@ -830,15 +830,14 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
          start_perturbation: float = 0.0, log=print, **weights) -> dict:
     """CMA-ES over the scenario's [free] parameters (each mapped to [0, 1], log-scaled when its
     range spans a factor of 20 or more); every candidate is evaluate_robust(..., **weights).
-    The best so far is written to `out` after every generation, and as a scenario beside it
-    (`out` with .toml, write_best). With a neighbour_weight, the neighbours' draws take `seed`
-    (neighbour_terms): the same directions for every candidate of the search; with neighbour_redraw,
-    new ones each generation, seeded with [seed, generation + 1], the same for every candidate of that
-    generation (stage 104's fit, searched with one set of 6, had none of its 6 fall and 11 of 24 other
-    draws). The JSON also has mean_values, the search's mean after generation mean_generation: with
-    neighbour_redraw, where the lowest cost seen is partly a lucky draw, the files are written every
-    generation, so that is the last one; without it, only when the best improves, so a search stopped
-    later keeps the mean of its last improving generation."""
+    After every generation the best so far is written to `out`, and as a scenario beside it (`out`
+    with .toml, write_best), with mean_values, the search's mean after that generation
+    (mean_generation; OUT_mean.toml), so a search stopped at any point leaves its last mean (under
+    neighbour_redraw the lowest cost seen is partly a lucky draw, and the mean is the better estimate).
+    With a neighbour_weight, the neighbours' draws take `seed` (neighbour_terms): the same directions
+    for every candidate of the search; with neighbour_redraw, new ones each generation, seeded with
+    [seed, generation + 1], the same for every candidate of that generation (stage 104's fit, searched
+    with one set of 6, had none of its 6 fall and 11 of 24 other draws)."""
     import cma
 
     neighbour_redraw = weights.pop("neighbour_redraw", False)
@@ -870,8 +869,7 @@ def tune(params: Params, duration: float, generations: int, popsize: int, sigma0
             # luck, and the mean is CMA-ES's estimate of the best
             best["mean_values"] = dict(zip(names, to_x(np.asarray(es.result.xfavorite)).tolist()))   # in bounds
             best["mean_generation"] = gen
-            if improved or (neighbour_redraw and "values" in best):
-                write_best(params, best, out)
+            write_best(params, best, out)
             history.append({"generation": gen, "best": costs[i], "median": float(np.median(costs))})
             s = best.get("summary", {})
             log(f"gen {gen + 1}/{generations}  best {best['cost']:.2f}  this {costs[i]:.2f}  "

@@ -39,7 +39,8 @@ def test_a_change_acts_from_its_time_on_and_the_recording_goes_on(normal_walking
 
 
 @pytest.mark.parametrize("key, value", [("delays.T_sp[0]", 0.02), ("simulation.dt", 0.00025),
-                                        ("anthropometry.h_t", 1.7), ("initial_state.theta_right[0]", 0.1)])
+                                        ("anthropometry.h_t", 1.7), ("initial_state.theta_right[0]", 0.1),
+                                        ("pattern_generator.leading_leg_phase", 0.2)])
 def test_what_shapes_the_body_or_the_delays_cannot_change_during_a_run(normal_walking, key, value):
     sim = Simulation(normal_walking, keep_muscles=False)
     sim.run(0.1)
@@ -47,4 +48,21 @@ def test_what_shapes_the_body_or_the_delays_cannot_change_during_a_run(normal_wa
         sim.changed({key: value})
     sim.run(0.1)                                          # refused: the run goes on as it was
     assert sim.t == pytest.approx(0.2)
+    sim.close()
+
+
+def test_a_new_rhythm_goes_on_from_the_present_phase(normal_walking):
+    """f_PG changed at 2.5 s: each leg's pattern-generator phase is where it was, and from there it advances at
+    the new f_PG (Eq. 13's phase f_PG t + s_leg, s_leg moved with it; taken literally, the same s_leg with a
+    new f_PG would jump each leg by 0.05 f_PG t = 0.17 of a cycle here)."""
+    sim = Simulation(normal_walking, keep_muscles=False)
+    sim.run(2.5)
+    f = normal_walking.pattern_generator.f_PG
+    before = sim.spinal.pg.phase(sim.t)
+    sim = sim.changed({"pattern_generator.f_PG": 1.05 * f})
+    np.testing.assert_allclose(sim.spinal.pg.phase(sim.t), before, atol=1e-12)
+    advanced = (sim.spinal.pg.phase(sim.t + 0.1) - before) % 1.0
+    np.testing.assert_allclose(advanced, 1.05 * f * 0.1, atol=1e-12)
+    sim.run(0.5)                                          # and the run goes on
+    assert sim.t == pytest.approx(3.0)
     sim.close()

@@ -133,6 +133,53 @@ def test_draws_summary_counts_walks_repeating_walks_and_features():
     assert "  vgrf_two_peaks: 0 of the walks, 0 of the repeating" in lines
 
 
+def test_at_applies_the_change_mid_run_as_scbw_run_change_does(normal_walking):
+    """--at T: the unchanged row is the plain run; a changed row is `scbw run --change T KEY=V`'s run, the
+    same to the bit, which is the scenario's own until T (a knee equilibrium at -0.6 rad, which from the
+    start collapses the walk within 3 s, from 1.5 s makes a run that differs from the start's change)."""
+    key = "muscles.Theta_eq[1]"
+    rows = sweep(normal_walking, [parse_spec(f"{key}=-0.6")], duration=3.0, start_perturbation=0.0, workers=1,
+                 at=1.5)
+    plain = run_headless(normal_walking, 3.0, progress=False)
+    changed = run_headless(normal_walking, 3.0, progress=False, changes=[(1.5, {key: -0.6})])
+    assert {k: rows[0]["runs"][0][k] for k in SUMMARY_KEYS} == {k: plain[k] for k in SUMMARY_KEYS}
+    assert {k: rows[1]["runs"][0][k] for k in SUMMARY_KEYS} == {k: changed[k] for k in SUMMARY_KEYS}
+    from_start = sweep(normal_walking, [parse_spec(f"{key}=-0.6")], duration=3.0, start_perturbation=0.0,
+                       workers=1)[1]["runs"][0]
+    assert rows[1]["runs"][0]["distance_m"] != from_start["distance_m"]
+    with pytest.raises(ParamError, match=r"sweep --at 1\.5: delays\.T_Rt: cannot change during a run"):
+        sweep(normal_walking, [parse_spec("delays.T_Rt=0.05")], duration=3.0, start_perturbation=0.0, at=1.5)
+    with pytest.raises(ParamError, match="not within the run"):
+        sweep(normal_walking, [parse_spec(f"{key}=-0.6")], duration=3.0, at=3.0)
+
+
+def test_at_from_the_command_line_leaves_out_what_cannot_change(tmp_path, normal_walking):
+    """--random N --at T keeps each draw's changeable values as they are without --at, leaves the frozen ones
+    out and says which; --free likewise; bad --at values stop with a message."""
+    table = tmp_path / "tune_table.toml"
+    table.write_text(TABLE + '"anthropometry.ankle_from_heel_fraction" = [0.01, 0.06]\n')
+    out = tmp_path / "draws.json"
+    r = run_cli("sweep", "normal_walking", "--random", "2", "--sigma", "0.1", "--free-table", table, "--at", "0.2",
+                "--duration", "0.3", "--start-perturbation", "0", "--workers", "1", "--json", out, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert "left out, as they cannot change during a run: anthropometry.ankle_from_heel_fraction" in r.stderr
+    assert "each change from 0.2 s" in r.stdout
+    d = json.loads(out.read_text())
+    assert d["change_at_s"] == 0.2 and d["left_out_keys"] == ["anthropometry.ankle_from_heel_fraction"]
+    p = dataclasses.replace(normal_walking, free=load_scenario(table).free)
+    full = random_settings(p, 2, 0.1, 1)
+    assert [row["changes"] for row in d["rows"]] == [{}] + [
+        {k: v for k, v in s.items() if not k.startswith("anthropometry.")} for s in full]
+    f = run_cli("sweep", "normal_walking", "--free", "--free-table", table, "--factors", "0.5", "--offsets", "0.1",
+                "--at", "0.2", "--duration", "0.3", "--start-perturbation", "0", "--workers", "1", cwd=ROOT)
+    assert f.returncode == 0 and "anthropometry" not in f.stdout and "left out" in f.stderr, f.stderr
+    for bad, expected in ((["ground.mu_k=0.5", "--at", "0.3"], "not before the run's end"),
+                          (["ground.mu_k=0.5", "--at", "-1"], "seconds > 0"),
+                          (["delays.T_Rt=0.05", "--at", "0.1"], "cannot change during a run")):
+        b = run_cli("sweep", "normal_walking", *bad, "--duration", "0.3", cwd=ROOT)
+        assert b.returncode == 2 and expected in b.stderr and "Traceback" not in b.stderr, (bad, b.stderr)
+
+
 def test_random_sweep_from_the_command_line(tmp_path, normal_walking):
     """--random N --free-table FILE: the default swept around its own values with another file's table; the
     JSON holds the draws, which are random_settings' for that table; bad combinations stop with a message."""

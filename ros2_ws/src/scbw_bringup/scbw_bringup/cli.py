@@ -9,7 +9,7 @@
     scbw convergence [SCENARIO] [--duration S] [--halvings N] [--json FILE]
     scbw convergence [SCENARIO] --local [--settle S] [--points N] [--horizon S] [--halvings N] [--json FILE]
     scbw sweep SCENARIO [KEY=V1,V2,... ...] [--free | --random N [--sigma S] [--seed K]] [--free-table FILE] [--grid]
-               [--duration S] [--start-perturbation RAD] [--json FILE]
+               [--at T] [--duration S] [--start-perturbation RAD] [--json FILE]
 
 Bad input (a parameter or scenario file, a command-line value) stops with a message that
 names the file, the key and what was expected, and a non-zero exit status; no traceback
@@ -295,6 +295,10 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--grid", action="store_true", help="try every combination of the keys' values (default: "
                                                         "each value alone)")
     sw.add_argument("--duration", type=positive_seconds, default=20.0, help="simulated seconds per run (default 20)")
+    sw.add_argument("--at", type=positive_seconds, metavar="T",
+                    help="apply each setting's changes at T s of the run (the formed gait), not from its start, as "
+                         "scbw run --change T does; --free and --random leave out the values that cannot change "
+                         "during a run, and say so")
     sw.add_argument("--start-perturbation", type=non_negative_float, default=0.03, metavar="RAD",
                     help="also run from three starts with one hip angle changed (right hip +RAD and -RAD, left "
                          "hip +RAD; default 0.03); 0 = Appendix C's start only")
@@ -528,8 +532,8 @@ def cmd_tune(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import (draws_summary, format_row, free_specs, parse_numbers, parse_spec, progress, random_settings,
-                        sweep, write_json)
+    from .sweep import (changeable_only, draws_summary, format_row, free_specs, parse_numbers, parse_spec, progress,
+                        random_settings, sweep, write_json)
 
     specs = [parse_spec(t) for t in args.specs]
     if args.random is not None and (specs or args.free or args.grid):
@@ -555,17 +559,31 @@ def cmd_sweep(args) -> int:
         if not table:
             raise ParamError(f"sweep --free-table: {args.free_table} has no [free] table")
         params = dataclasses.replace(params, free=dict(table))
+    if args.at is not None and args.at >= args.duration:
+        raise ParamError(f"sweep --at: {args.at:g} s is not before the run's end (--duration {args.duration:g} s)")
+    left_out = []
     if args.free:
-        specs += free_specs(params, factors, offsets)
+        free = free_specs(params, factors, offsets)
+        if args.at is not None:
+            _, left_out = changeable_only([{k: None} for k, _ in free])
+            free = [(k, v) for k, v in free if k not in left_out]
+        specs += free
     random, draws = None, None
     if args.random is not None:
         random = {"n": args.random, "sigma": 0.05 if args.sigma is None else args.sigma,
                   "seed": 1 if args.seed is None else args.seed,
                   "free_table": str(args.free_table) if args.free_table is not None else None}
         draws = random_settings(params, random["n"], random["sigma"], random["seed"])
+        if args.at is not None:
+            draws, left_out = changeable_only(draws)
+    if left_out:
+        progress(f"sweep --at {args.at:g}: left out, as they cannot change during a run: {', '.join(left_out)}")
+    if args.at is not None and not specs and not draws:
+        raise ParamError(f"sweep --at: nothing is left to change during the run (left out: {', '.join(left_out)})")
     rows = sweep(params, specs, args.duration, args.start_perturbation, args.grid, args.workers, log=progress,
-                 draws=draws)
-    print(f"{params.scenario_name}: {args.duration:g} s from {len(rows[0]['runs'])} start(s)")
+                 draws=draws, at=args.at)
+    when = "" if args.at is None else f", each change from {args.at:g} s"
+    print(f"{params.scenario_name}: {args.duration:g} s from {len(rows[0]['runs'])} start(s){when}")
     for k, row in enumerate(rows):
         print("  " + format_row(row, None if random is None else (f"draw {k}" if k else "(scenario as it is)")))
     if random is not None:
@@ -573,7 +591,8 @@ def cmd_sweep(args) -> int:
         for line in draws_summary(rows):
             print("  " + line)
     if args.json:
-        write_json(args.json, params.scenario_name, args.duration, args.start_perturbation, args.grid, rows, random)
+        write_json(args.json, params.scenario_name, args.duration, args.start_perturbation, args.grid, rows, random,
+                   args.at, left_out)
     return 0
 
 

@@ -25,14 +25,23 @@ from scbw_supraspinal.supraspinal import Supraspinal
 # Parameter sections that Simulation.changed refuses: the body (its segments, initial state and
 # step) and the delay lines are built from them when the run starts.
 CHANGE_FROZEN_SECTIONS = ("anthropometry", "delays", "initial_state", "simulation")
+# and, of the other sections, the values that only set where a run starts (the run's state carries them on)
+CHANGE_FROZEN_KEYS = ("pattern_generator.leading_leg_phase",)        # C12: the pattern generator's phase at t = 0
+
+
+def frozen_during_a_run(key: str) -> bool:
+    """Whether Simulation.changed refuses `key` ("section.key" or "section.key[i]"): a value of
+    CHANGE_FROZEN_SECTIONS, which build the body, its state and the delay lines, or of CHANGE_FROZEN_KEYS."""
+    return key.split(".", 1)[0] in CHANGE_FROZEN_SECTIONS or key.split("[", 1)[0] in CHANGE_FROZEN_KEYS
 
 
 def check_changeable(keys, origin: str) -> None:
     """A ParamError naming `origin` and the keys ("section.key...") that Simulation.changed refuses."""
-    frozen = sorted(k for k in keys if k.split(".", 1)[0] in CHANGE_FROZEN_SECTIONS)
+    frozen = sorted(k for k in keys if frozen_during_a_run(k))
     if frozen:
         raise ParamError(f"{origin}: {', '.join(frozen)}: cannot change during a run (the body, its state and the "
-                         f"delay lines are built from {', '.join(CHANGE_FROZEN_SECTIONS)}); change it in the "
+                         f"delay lines are built from {', '.join(CHANGE_FROZEN_SECTIONS)}, and "
+                         f"{', '.join(CHANGE_FROZEN_KEYS)} sets where the run starts); change it in the "
                          "scenario file instead")
 
 
@@ -162,7 +171,9 @@ class Simulation:
         or "section.key[i]" -> value, e.g. a gain or a synergy weight at t = 5 s): a Simulation of
         the changed parameters that takes over this one's state (take_state), its recording and its
         MCAP recorder; this one is closed. Values that shape the body or the delay lines already
-        built (CHANGE_FROZEN_SECTIONS) cannot change mid-run: a ParamError says so."""
+        built (CHANGE_FROZEN_SECTIONS), and those that only set the start (CHANGE_FROZEN_KEYS), cannot
+        change mid-run: a ParamError says so. A new f_PG goes on from the pattern generator's present
+        phase (PatternGenerator.take_state)."""
         check_changeable(values, origin)
         params = self.params.with_values(values, origin=origin)
         new = Simulation(params, keep_muscles=self.rec.keep_muscles)
@@ -182,7 +193,7 @@ class Simulation:
         takes over its counterpart's state (BodyModel, SpinalCord, Supraspinal.take_state; docs/MODEL.md,
         "How a run is composed"), and the run's fall status."""
         self.body.take_state(other.body, r)
-        self.spinal.take_state(other.spinal, r)
+        self.spinal.take_state(other.spinal, r, other.t)
         self.supra.take_state(other.supra, r)
         self.window = self.body.step // self.N
         self.fell, self.diverged, self.fall_time = other.fell, other.diverged, other.fall_time

@@ -16,6 +16,12 @@ once, N times, each by a normal draw (random_settings): how far a fit's neighbou
 one-at-a-time sweep only looks along its axes. `--free-table FILE` takes the table (the keys and
 their ranges) from another scenario file, so that a scenario without one, such as the default, can
 be swept around its own values.
+
+`--at T` applies each setting's changes at T s of the run instead of from its start (the scenario as it is
+until then, then `Simulation.changed`, as `scbw run --change T`): what a change does to the formed gait,
+apart from what it does to the gait's formation from Appendix C's start. Values of the sections that
+cannot change during a run (headless.frozen_during_a_run) are refused in KEY=V1,..., and left out of
+--free's and --random's settings, which say so (a draw keeps its other values, the same as without --at).
 """
 from __future__ import annotations
 
@@ -33,7 +39,7 @@ from scbw_core.params import ParamError, Params, parse_path
 from scbw_body.kinematics import PlanarKinematics, leg_angles
 
 from . import gait_features as gf
-from .headless import Simulation
+from .headless import Simulation, check_changeable, frozen_during_a_run
 from .run import summary_of
 from .tune import _current, perturbed_starts, unit_coordinates
 
@@ -118,13 +124,20 @@ def settings(specs: list[tuple[str, list[float]]], grid: bool) -> list[dict]:
     return [{}] + [{k: v} for k, values in specs for v in values]
 
 
-def run_setting(params: Params, duration: float) -> dict:
+def run_setting(params: Params, duration: float, changes: dict | None = None, at: float | None = None) -> dict:
     """One headless run of one setting from one start (the objects and summary of run.run_headless):
     the keys of SUMMARY_KEYS and gait_features, Section 3.1's features of its last three right
     strides as `scbw report` gives them (gait_features.features_summary; None without a stride).
-    Also what tune.neighbour_terms runs for each neighbour."""
+    With `at` (s, 0 < at < duration), params runs until then and `changes` from then on (Simulation.changed;
+    a run that has fallen by then is not changed); without it the setting is params as given. Also what
+    tune.neighbour_terms runs for each neighbour."""
     sim = Simulation(params, keep_muscles=False)
     try:
+        if at is not None:
+            sim.run(at)
+            if changes and not sim.fell:
+                sim = sim.changed(changes, origin=f"sweep --at {at:g}")
+            duration -= at
         sim.run(duration)
         a = sim.rec.arrays()
         s = summary_of(sim, a)
@@ -135,8 +148,17 @@ def run_setting(params: Params, duration: float) -> dict:
     return {**{k: s[k] for k in SUMMARY_KEYS}, "gait_features": features}
 
 
+def changeable_only(settings_: list[dict]) -> tuple[list[dict], list[str]]:
+    """The settings without the keys of the sections that cannot change during a run
+    (headless.frozen_during_a_run; for --free and --random with --at), those left empty dropped, and the keys
+    left out (sorted)."""
+    frozen = sorted({k for s in settings_ for k in s if frozen_during_a_run(k)})
+    kept = [{k: v for k, v in s.items() if k not in frozen} for s in settings_]
+    return [s for s in kept if s], frozen
+
+
 def _run_one(args) -> dict:
-    """run_setting of one (params, duration) job of sweep's pool."""
+    """run_setting of one (params, duration[, changes, at]) job of sweep's pool."""
     return run_setting(*args)
 
 
@@ -148,16 +170,24 @@ def features_met(run: dict) -> int | None:
 
 
 def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float, start_perturbation: float = 0.03,
-          grid: bool = False, workers: int = 2, log=None, draws: list[dict] | None = None) -> list[dict]:
+          grid: bool = False, workers: int = 2, log=None, draws: list[dict] | None = None,
+          at: float | None = None) -> list[dict]:
     """Run every setting from every start; one row per setting: its changes and the runs' summaries.
     The settings are those of specs (settings()), or, given draws (random_settings), the scenario
-    unchanged and then each draw. Every setting is checked (Params.with_values) before anything runs."""
+    unchanged and then each draw. With `at` (s, 0 < at < duration) each setting's changes apply from
+    then on, to runs from the scenario's own starts (run_setting). Every setting is checked
+    (Params.with_values, and with `at` check_changeable) before anything runs."""
+    if at is not None and not 0.0 < at < duration:
+        raise ParamError(f"sweep --at: {at:g} s is not within the run (0 to --duration {duration:g} s)")
+    starts = perturbed_starts(params, start_perturbation)
     rows = []
     for changes in (settings(specs, grid) if draws is None else [{}] + draws):
         p = params.with_values(changes, origin="sweep") if changes else params
-        rows.append({"changes": changes, "starts": perturbed_starts(p, start_perturbation)})
+        if at is not None:
+            check_changeable(changes, f"sweep --at {at:g}")
+        rows.append({"changes": changes, "starts": perturbed_starts(p, start_perturbation) if at is None else starts})
     n = len(rows[0]["starts"])                                  # runs per setting
-    jobs = [(q, duration) for r in rows for q in r["starts"]]
+    jobs = [(q, duration) if at is None else (q, duration, r["changes"], at) for r in rows for q in r["starts"]]
     t0 = time.perf_counter()
     results = []
     with mp.get_context("fork").Pool(workers) as pool:
@@ -207,9 +237,11 @@ def draws_summary(rows: list[dict], rms_max: float = 2.0) -> list[str]:
 
 
 def write_json(path, scenario: str, duration: float, start_perturbation: float, grid: bool, rows: list[dict],
-               random: dict | None = None) -> None:
-    """Every row as JSON; random: the draws' n, sigma, seed and free-table file, when they are random."""
-    out = {"scenario": scenario, "duration_s": duration, "start_perturbation_rad": start_perturbation, "grid": grid}
+               random: dict | None = None, at: float | None = None, left_out: list[str] = ()) -> None:
+    """Every row as JSON; random: the draws' n, sigma, seed and free-table file, when they are random;
+    change_at_s: --at (null: the changes from the start); left_out_keys: the values --at left out."""
+    out = {"scenario": scenario, "duration_s": duration, "start_perturbation_rad": start_perturbation, "grid": grid,
+           "change_at_s": at, "left_out_keys": list(left_out)}
     if random is not None:
         out["random"] = random
     path.write_text(json.dumps({**out, "rows": rows}, indent=2))

@@ -54,10 +54,12 @@ class PatternGenerator:
         self.leg_phase0 = np.array([pg.leading_leg_phase + 0.5, pg.leading_leg_phase])  # [right, left]
         self.W_PG = pg.W_PG.copy()          # (5, 9): row i distributes u_PG,i to the nine muscles
 
-    def take_state(self, other: "PatternGenerator") -> None:
-        """Go on with `other`'s phases: its legs' phase offsets and addition A2's last contacts and
-        resets (times in s, so the same at any step)."""
-        self.leg_phase0 = np.copy(other.leg_phase0)
+    def take_state(self, other: "PatternGenerator", t: float) -> None:
+        """Go on at time t (s) from `other`'s phases: each leg's phase at t is other's, f_PG t + s_leg
+        (Eq. 13), and advances at this generator's f_PG from there, so a changed f_PG changes the rhythm
+        without a jump in it (s_leg moved by (other's f_PG - f_PG) t; the same when f_PG is other's);
+        and addition A2's last contacts and resets (times in s, so the same at any step)."""
+        self.leg_phase0 = other.leg_phase0 + (other.f_PG - self.f_PG) * t
         for name in ("_last_contact", "_last_reset"):
             if hasattr(other, name):
                 setattr(self, name, np.copy(getattr(other, name)))

@@ -65,16 +65,16 @@ class SpinalCord:
         """Whether a voluntary pulse is scheduled or still on its way down (T_sp)."""
         return bool(self.pulses) or self._voluntary_line is not None
 
-    def take_state(self, other: "SpinalCord", r: int) -> None:
-        """Go on from `other`'s present state, other's step being 1/r of this one's
+    def take_state(self, other: "SpinalCord", r: int, t: float) -> None:
+        """Go on at time t (s) from `other`'s present state, other's step being 1/r of this one's
         (Simulation.coarsened): its delay lines taken every r-th step (DelayLine.decimated) and
-        the pattern generator's phases (addition A2's resets, if any). No voluntary pulse may be
-        on its way."""
+        the pattern generator's phases at t (addition A2's resets, if any;
+        PatternGenerator.take_state). No voluntary pulse may be on its way."""
         if other.voluntary_pending:
             raise ValueError("a spinal cord with a voluntary pulse on its way cannot hand over its state")
         self.theta_pr, self.contact_pr, self.u_desc = (line.decimated(r) for line in
                                                        (other.theta_pr, other.contact_pr, other.u_desc))
-        self.pg.take_state(other.pg)
+        self.pg.take_state(other.pg, t)
 
     def push_body(self, step0: int, theta: np.ndarray, R_t: np.ndarray) -> None:
         """Joint angles (n, 2, 3) and foot contacts (n, 2) of the body's steps step0.. as they arrive."""

@@ -156,30 +156,37 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
     from scbw_bringup.pulse import preset_pulse
     from scbw_core import cdr
     from scbw_core.params import load_scenario
+    from scbw_core.delay_line import window_steps
+    from scbw_spinal.pulse_message import swing_onset
     from scbw_spinal.voluntary import VoluntaryPulse
 
     path = tmp_path / "pulse.mcap"
-    # the custom pulse's onset lies far enough ahead in simulated time (about 30 s of wall time at
-    # the graph's 4x real time) for the four pulse commands to start, find the graph and arrive
-    # before it, also on a loaded machine
+    # the custom pulse's onset lies far enough ahead in simulated time (30 s of wall time at the graph's
+    # 4x real time, 12 s at the 10x it has reached here, 2026-12-24) for the four pulse commands to start,
+    # find the graph and arrive before it, also on a loaded machine
     onset, duration, weights, seconds = 120.0, 0.2, [0.5, 0, 0, 0.4, 0, 0, 0, 0, 0], 122.0
     run = scbw("run", ZERO_G, "--duration", seconds, "--out", path, "--quiet")
     assert wait_for_sim_time(0.5, run) >= 0.5
-    bad = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--leg", "right", "--weights",
-                          ",".join(map(str, weights)), "--duration", "nan", "--at", "30.0", "--allow-malformed"],
-                         cwd=ROOT, capture_output=True, text=True, timeout=60)
-    assert bad.returncode != 0 and "REJECTED" in bad.stderr and "duration" in bad.stderr, bad.stderr
-    good = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--leg", "right", "--weights",
-                           ",".join(map(str, weights)), "--duration", str(duration), "--at", str(onset)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=60)
-    assert good.returncode == 0 and "accepted" in good.stderr, good.stderr
-    late = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--leg", "right", "--weights",
-                           ",".join(map(str, weights)), "--duration", "0.1", "--at", "0.2"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=60)
-    assert late.returncode != 0 and "REJECTED" in late.stderr and "already past" in late.stderr, late.stderr
-    preset = subprocess.run([sys.executable, "-m", "scbw_bringup.cli", "pulse", "--preset", "kick", "--scenario", ZERO_G],
-                            cwd=ROOT, capture_output=True, text=True, timeout=60)
-    assert preset.returncode == 0 and "accepted" in preset.stderr, preset.stderr
+    # the four commands run at once, so that the last of them arrives one start-up after the first, not four
+    cli = [sys.executable, "-m", "scbw_bringup.cli", "pulse"]
+    commands = {"bad": ["--leg", "right", "--weights", ",".join(map(str, weights)), "--duration", "nan", "--at",
+                        "30.0", "--allow-malformed"],
+                "good": ["--leg", "right", "--weights", ",".join(map(str, weights)), "--duration", str(duration),
+                         "--at", str(onset)],
+                "late": ["--leg", "right", "--weights", ",".join(map(str, weights)), "--duration", "0.1", "--at", "0.2"],
+                "preset": ["--preset", "kick", "--scenario", ZERO_G]}
+    procs = {k: subprocess.Popen(cli + a, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for k, a in commands.items()}
+    done = {}
+    for k, proc in procs.items():
+        _, err = proc.communicate(timeout=60)
+        done[k] = (proc.returncode, err)
+    (code_bad, err_bad), (code_good, err_good), (code_late, err_late), (code_preset, err_preset) = (
+        done[k] for k in ("bad", "good", "late", "preset"))
+    assert code_bad != 0 and "REJECTED" in err_bad and "duration" in err_bad, err_bad
+    assert code_good == 0 and "accepted" in err_good, err_good
+    assert code_late != 0 and "REJECTED" in err_late and "already past" in err_late, err_late
+    assert code_preset == 0 and "accepted" in err_preset, err_preset
     code, out, err = finish(run)
     assert code == 0, err
 
@@ -194,9 +201,15 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
     assert u3[k_kick - 1] == 0 and u3[k_kick] > 0                 # it starts as u_PG,3 switches on: the swing
     kick = preset_pulse("kick", params)                              # as `scbw pulse --scenario ZERO_G` built it
 
+    # the graph's spinal node started the preset at the swing onset itself (pulse_message.swing_onset from the
+    # window it arrived in), between two samples, not at the first sample it covers (k_kick dt): from k_kick's
+    # window the same onset comes out, and so the same samples at its end too
+    N = window_steps(params)
+    t_from = (k_kick - 1) // N * N * dt
+
     def headless(with_pulse):
         sim = Simulation(params)
-        sim.spinal.add_pulse(VoluntaryPulse(onset=k_kick * dt, **kick))
+        sim.spinal.add_pulse(VoluntaryPulse(onset=swing_onset(sim.spinal, 0, t_from), **kick))
         if with_pulse:
             sim.spinal.add_pulse(VoluntaryPulse(onset=onset, duration=duration, amplitude=params.pattern_generator.m_PG,
                                                 W_V={"right": weights}))

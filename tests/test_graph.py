@@ -170,7 +170,7 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
     # the four commands run at once, so that the last of them arrives one start-up after the first, not four
     cli = [sys.executable, "-m", "scbw_bringup.cli", "pulse"]
     commands = {"bad": ["--leg", "right", "--weights", ",".join(map(str, weights)), "--duration", "nan", "--at",
-                        "30.0", "--allow-malformed"],
+                        str(onset - 10.0), "--allow-malformed"],           # refused for its duration, not its onset
                 "good": ["--leg", "right", "--weights", ",".join(map(str, weights)), "--duration", str(duration),
                          "--at", str(onset)],
                 "late": ["--leg", "right", "--weights", ",".join(map(str, weights)), "--duration", "0.1", "--at", "0.2"],
@@ -178,9 +178,15 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
     procs = {k: subprocess.Popen(cli + a, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
              for k, a in commands.items()}
     done = {}
-    for k, proc in procs.items():
-        _, err = proc.communicate(timeout=60)
-        done[k] = (proc.returncode, err)
+    try:
+        for k, proc in procs.items():
+            _, err = proc.communicate(timeout=60)
+            done[k] = (proc.returncode, err)
+    finally:
+        for proc in procs.values():              # none left behind if one of them hangs
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
     (code_bad, err_bad), (code_good, err_good), (code_late, err_late), (code_preset, err_preset) = (
         done[k] for k in ("bad", "good", "late", "preset"))
     assert code_bad != 0 and "REJECTED" in err_bad and "duration" in err_bad, err_bad
@@ -203,7 +209,7 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
 
     # the graph's spinal node started the preset at the swing onset itself (pulse_message.swing_onset from the
     # window it arrived in), between two samples, not at the first sample it covers (k_kick dt): from k_kick's
-    # window the same onset comes out, and so the same samples at its end too
+    # window the same onset comes out (to rounding, far below a step), and so the same samples at its end too
     N = window_steps(params)
     t_from = (k_kick - 1) // N * N * dt
 

@@ -135,8 +135,8 @@ def test_draws_summary_counts_walks_repeating_walks_and_features():
 
 def test_at_applies_the_change_mid_run_as_scbw_run_change_does(normal_walking):
     """--at T: the unchanged row is the plain run; a changed row is `scbw run --change T KEY=V`'s run, the
-    same to the bit, which is the scenario's own until T (a knee equilibrium at -0.6 rad, which from the
-    start collapses the walk within 3 s, from 1.5 s makes a run that differs from the start's change)."""
+    same to the bit, which is the scenario's own until T and not the run changed from the start; a run that
+    falls before T is not changed and says so; a T that is not a step inside the run is refused."""
     key = "muscles.Theta_eq[1]"
     rows = sweep(normal_walking, [parse_spec(f"{key}=-0.6")], duration=3.0, start_perturbation=0.0, workers=1,
                  at=1.5)
@@ -149,8 +149,15 @@ def test_at_applies_the_change_mid_run_as_scbw_run_change_does(normal_walking):
     assert rows[1]["runs"][0]["distance_m"] != from_start["distance_m"]
     with pytest.raises(ParamError, match=r"sweep --at 1\.5: delays\.T_Rt: cannot change during a run"):
         sweep(normal_walking, [parse_spec("delays.T_Rt=0.05")], duration=3.0, start_perturbation=0.0, at=1.5)
-    with pytest.raises(ParamError, match="not within the run"):
-        sweep(normal_walking, [parse_spec(f"{key}=-0.6")], duration=3.0, at=3.0)
+    for at in (3.0, 3.0 - 0.4 * normal_walking.simulation.dt, 0.2 * normal_walking.simulation.dt):
+        with pytest.raises(ParamError, match="not within the run"):
+            sweep(normal_walking, [parse_spec(f"{key}=-0.6")], duration=3.0, at=at)
+    collapsing = normal_walking.with_values({key: -0.6}, origin="test: a knee that collapses within 3 s")
+    early = sweep(collapsing, [parse_spec("ground.mu_k=0.5")], duration=3.5, start_perturbation=0.0, workers=1,
+                  at=3.2)
+    assert [r["runs"][0]["fell_before_change"] for r in early] == [True, True]
+    assert early[1]["runs"][0]["fall_time_s"] == early[0]["runs"][0]["fall_time_s"] < 3.2
+    assert "before the change" in format_row(early[1])
 
 
 def test_at_from_the_command_line_leaves_out_what_cannot_change(tmp_path, normal_walking):
@@ -173,9 +180,9 @@ def test_at_from_the_command_line_leaves_out_what_cannot_change(tmp_path, normal
     f = run_cli("sweep", "normal_walking", "--free", "--free-table", table, "--factors", "0.5", "--offsets", "0.1",
                 "--at", "0.2", "--duration", "0.3", "--start-perturbation", "0", "--workers", "1", cwd=ROOT)
     assert f.returncode == 0 and "anthropometry" not in f.stdout and "left out" in f.stderr, f.stderr
-    for bad, expected in ((["ground.mu_k=0.5", "--at", "0.3"], "not before the run's end"),
+    for bad, expected in ((["ground.mu_k=0.5", "--at", "0.3"], "not within the run"),
                           (["ground.mu_k=0.5", "--at", "-1"], "seconds > 0"),
-                          (["delays.T_Rt=0.05", "--at", "0.1"], "cannot change during a run")):
+                          (["delays.T_Rt=0.05", "--at", "0.1"], "sweep it without --at")):
         b = run_cli("sweep", "normal_walking", *bad, "--duration", "0.3", cwd=ROOT)
         assert b.returncode == 2 and expected in b.stderr and "Traceback" not in b.stderr, (bad, b.stderr)
 

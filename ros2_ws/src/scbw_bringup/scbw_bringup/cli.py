@@ -298,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--at", type=positive_seconds, metavar="T",
                     help="apply each setting's changes at T s of the run (the formed gait), not from its start, as "
                          "scbw run --change T does; --free and --random leave out the values that cannot change "
-                         "during a run, and say so")
+                         "during a run, and say so; a KEY=V1,... of such a value is refused")
     sw.add_argument("--start-perturbation", type=non_negative_float, default=0.03, metavar="RAD",
                     help="also run from three starts with one hip angle changed (right hip +RAD and -RAD, left "
                          "hip +RAD; default 0.03); 0 = Appendix C's start only")
@@ -532,6 +532,7 @@ def cmd_tune(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    from .headless import frozen_during_a_run
     from .sweep import (changeable_only, draws_summary, format_row, free_specs, parse_numbers, parse_spec, progress,
                         random_settings, sweep, write_json)
 
@@ -559,13 +560,11 @@ def cmd_sweep(args) -> int:
         if not table:
             raise ParamError(f"sweep --free-table: {args.free_table} has no [free] table")
         params = dataclasses.replace(params, free=dict(table))
-    if args.at is not None and args.at >= args.duration:
-        raise ParamError(f"sweep --at: {args.at:g} s is not before the run's end (--duration {args.duration:g} s)")
     left_out = []
     if args.free:
         free = free_specs(params, factors, offsets)
         if args.at is not None:
-            _, left_out = changeable_only([{k: None} for k, _ in free])
+            left_out = sorted(k for k, _ in free if frozen_during_a_run(k))
             free = [(k, v) for k, v in free if k not in left_out]
         specs += free
     random, draws = None, None

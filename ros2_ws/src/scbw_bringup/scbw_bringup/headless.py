@@ -35,14 +35,14 @@ def frozen_during_a_run(key: str) -> bool:
     return key.split(".", 1)[0] in CHANGE_FROZEN_SECTIONS or key.split("[", 1)[0] in CHANGE_FROZEN_KEYS
 
 
-def check_changeable(keys, origin: str) -> None:
-    """A ParamError naming `origin` and the keys ("section.key...") that Simulation.changed refuses."""
+def check_changeable(keys, origin: str, advice: str = "change it in the scenario file instead") -> None:
+    """A ParamError naming `origin` and the keys ("section.key...") that Simulation.changed refuses,
+    ending with `advice`: what to do instead."""
     frozen = sorted(k for k in keys if frozen_during_a_run(k))
     if frozen:
         raise ParamError(f"{origin}: {', '.join(frozen)}: cannot change during a run (the body, its state and the "
                          f"delay lines are built from {', '.join(CHANGE_FROZEN_SECTIONS)}, and "
-                         f"{', '.join(CHANGE_FROZEN_KEYS)} sets where the run starts); change it in the "
-                         "scenario file instead")
+                         f"{', '.join(CHANGE_FROZEN_KEYS)} sets where the run starts); {advice}")
 
 
 @dataclass

@@ -128,24 +128,26 @@ def run_setting(params: Params, duration: float, changes: dict | None = None, at
     """One headless run of one setting from one start (the objects and summary of run.run_headless):
     the keys of SUMMARY_KEYS and gait_features, Section 3.1's features of its last three right
     strides as `scbw report` gives them (gait_features.features_summary; None without a stride).
-    With `at` (s, 0 < at < duration), params runs until then and `changes` from then on (Simulation.changed;
-    a run that has fallen by then is not changed); without it the setting is params as given. Also what
+    With `at` (s, 0 < at < duration), params runs until then and `changes` from then on (Simulation.changed),
+    and the result also says fell_before_change: a run that has fallen by then is not changed, and its fall
+    is the scenario's, not the setting's. Without it the setting is params as given. Also what
     tune.neighbour_terms runs for each neighbour."""
     sim = Simulation(params, keep_muscles=False)
+    extra = {}
     try:
         if at is not None:
             sim.run(at)
+            extra["fell_before_change"] = sim.fell
             if changes and not sim.fell:
                 sim = sim.changed(changes, origin=f"sweep --at {at:g}")
-            duration -= at
-        sim.run(duration)
+        sim.run(duration - sim.t)
         a = sim.rec.arrays()
         s = summary_of(sim, a)
         features = gf.features_summary(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                        kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
     finally:
         sim.close()
-    return {**{k: s[k] for k in SUMMARY_KEYS}, "gait_features": features}
+    return {**{k: s[k] for k in SUMMARY_KEYS}, "gait_features": features, **extra}
 
 
 def changeable_only(settings_: list[dict]) -> tuple[list[dict], list[str]]:
@@ -177,14 +179,16 @@ def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float,
     unchanged and then each draw. With `at` (s, 0 < at < duration) each setting's changes apply from
     then on, to runs from the scenario's own starts (run_setting). Every setting is checked
     (Params.with_values, and with `at` check_changeable) before anything runs."""
-    if at is not None and not 0.0 < at < duration:
-        raise ParamError(f"sweep --at: {at:g} s is not within the run (0 to --duration {duration:g} s)")
+    dt = params.simulation.dt
+    if at is not None and not 0 < round(at / dt) < round(duration / dt):
+        raise ParamError(f"sweep --at: {at:g} s is not within the run: expected a time after its first step and "
+                         f"before its last ({dt:g} s steps, --duration {duration:g} s)")
     starts = perturbed_starts(params, start_perturbation)
     rows = []
     for changes in (settings(specs, grid) if draws is None else [{}] + draws):
         p = params.with_values(changes, origin="sweep") if changes else params
         if at is not None:
-            check_changeable(changes, f"sweep --at {at:g}")
+            check_changeable(changes, f"sweep --at {at:g}", advice="sweep it without --at, from the start")
         rows.append({"changes": changes, "starts": perturbed_starts(p, start_perturbation) if at is None else starts})
     n = len(rows[0]["starts"])                                  # runs per setting
     jobs = [(q, duration) if at is None else (q, duration, r["changes"], at) for r in rows for q in r["starts"]]
@@ -210,7 +214,8 @@ def format_row(row: dict, label: str | None = None) -> str:
         speed = "n/a" if v is None else f"{v:.2f} m/s"
         met = features_met(s)
         rms = s["limit_cycle_rms_deg"]
-        runs.append(f"fell {s['fall_time_s']:.1f} s ({speed})" if s["fell"]
+        before = " before the change" if s.get("fell_before_change") else ""
+        runs.append(f"fell {s['fall_time_s']:.1f} s{before} ({speed})" if s["fell"]
                     else f"ok {speed} {'-' if met is None else met}/{len(gf.FEATURES)} trunk {s['trunk_pitch_deg']:.1f} deg"
                          + ("" if label is None or rms is None else f" rms {rms:.1f} deg"))
     return f"{what}: " + " | ".join(runs)

@@ -90,6 +90,19 @@ def test_scbw_pulse_refuses_bad_command_lines_before_any_node_starts(args, fragm
         check_cli_values(parsed)
 
 
+def test_pulses_sent_at_once_get_names_of_their_own():
+    """scbw pulse matches the spinal node's answer by the pulse's name: without --id each command's name is
+    its process id and 32 random bits, so 20 names drawn at once are 20 names (the clock's milliseconds
+    were not: two commands started together once took each other's answers, tests/test_graph.py)."""
+    import os
+
+    from scbw_bringup.pulse import default_pulse_id
+
+    names = [default_pulse_id() for _ in range(20)]          # a repeat: odds of 4e-8
+    assert len(set(names)) == 20
+    assert all(n.startswith(f"pulse-{os.getpid()}-") for n in names)
+
+
 def test_a_headless_preset_starts_at_the_swing_onset_and_the_walk_absorbs_it(tmp_path):
     """`scbw run --headless --pulse kick@T`: the kick's cortical pulse u_p is on from the right leg's
     first swing onset after T (u_PG,3 switching on) for the preset's 0.15 s, the right hip flexes

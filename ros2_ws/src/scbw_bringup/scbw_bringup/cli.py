@@ -207,7 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
     pulse.add_argument("--at", type=float, help="simulated onset time, s (default: see scbw pulse --help)")
     pulse.add_argument("--threshold", help="theta_th ankle,knee,hip of the leg while on (custom pulse)")
     pulse.add_argument("--scenario", default=DEFAULT_SCENARIO, help="the running graph's scenario (for presets)")
-    pulse.add_argument("--id", help="a name for the pulse, echoed in the status")
+    pulse.add_argument("--id", help="a name for the pulse, echoed in the status, by which this command knows its "
+                                    "answer: give each pulse sent at the same time its own (default: one that is)")
     pulse.add_argument("--allow-malformed", action="store_true",
                        help="send NaN or non-positive values unchecked (to test the spinal node's checks)")
 

@@ -17,6 +17,8 @@ non-zero on a rejection or when no graph answers.
 from __future__ import annotations
 
 import math
+import os
+import secrets
 import sys
 import time
 
@@ -84,6 +86,14 @@ def build(args, params):
     return mode, onset, duration, amplitude, W_V, theta_th
 
 
+def default_pulse_id() -> str:
+    """The name of a pulse sent without --id: this process's id and eight random hex digits. The spinal
+    node's answer on /scbw/status is matched by that name, so commands sent at once (from one machine or
+    several) must not share it; until 2026-12-24 it was the clock's milliseconds, and two commands started
+    together could take each other's answers."""
+    return f"pulse-{os.getpid()}-{secrets.token_hex(4)}"
+
+
 def send(args, params) -> int:
     import rclpy
     from rosgraph_msgs.msg import Clock
@@ -98,7 +108,7 @@ def send(args, params) -> int:
     node.create_subscription(Clock, "/clock", lambda m: latest.__setitem__("t", m.clock.sec + 1e-9 * m.clock.nanosec),
                              QOS_LATEST)
     pub = node.create_publisher(VoluntaryPulse, "/scbw/voluntary_pulse", QOS_STREAM)
-    pulse_id = args.id or f"pulse-{int(time.time() * 1000) % 100000}"
+    pulse_id = args.id or default_pulse_id()
     node.create_subscription(RunStatus, "/scbw/status",
                              lambda m: answers.append(m) if f"'{pulse_id}'" in m.message else None, QOS_STATUS)
     def spinal_matched() -> bool:

@@ -187,12 +187,14 @@ def test_live_pulse_changes_u_alpha_exactly_in_its_window_and_a_malformed_one_ch
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
-    (code_bad, err_bad), (code_good, err_good), (code_late, err_late), (code_preset, err_preset) = (
-        done[k] for k in ("bad", "good", "late", "preset"))
-    assert code_bad != 0 and "REJECTED" in err_bad and "duration" in err_bad, err_bad
-    assert code_good == 0 and "accepted" in err_good, err_good
-    assert code_late != 0 and "REJECTED" in err_late and "already past" in err_late, err_late
-    assert code_preset == 0 and "accepted" in err_preset, err_preset
+    code, err = done["bad"]
+    assert code != 0 and "REJECTED" in err and "duration" in err, err
+    code, err = done["good"]
+    assert code == 0 and "accepted" in err, err
+    code, err = done["late"]
+    assert code != 0 and "REJECTED" in err and "already past" in err, err
+    code, err = done["preset"]
+    assert code == 0 and "accepted" in err, err
     code, out, err = finish(run)
     assert code == 0, err
 

@@ -10,7 +10,7 @@ import pytest
 from scbw_bringup.run import run_headless
 from scbw_bringup import gait_features as gf
 from scbw_bringup.sweep import (SUMMARY_KEYS, draws_summary, features_met, format_row, free_specs, parse_spec,
-                                random_settings, settings, sweep)
+                                random_settings, settings, settings_per_job, sweep)
 from scbw_core.params import ParamError, load_scenario
 
 from conftest import ROOT, run_cli
@@ -158,6 +158,22 @@ def test_at_applies_the_change_mid_run_as_scbw_run_change_does(normal_walking):
     assert [r["runs"][0]["fell_before_change"] for r in early] == [True, True]
     assert early[1]["runs"][0]["fall_time_s"] == early[0]["runs"][0]["fall_time_s"] < 3.2
     assert "before the change" in format_row(early[1])
+
+
+def test_at_runs_each_start_up_to_t_once_and_each_setting_from_there_as_its_own_changed_run(normal_walking):
+    """With --at the run up to T is shared by the settings of one job (Simulation.forked): each row is, to the bit,
+    `scbw run --change T`'s run of its setting, in the order given, however the settings are cut into jobs; the
+    shared run itself goes on unchanged (the unchanged row is the plain run)."""
+    specs = [parse_spec("muscles.Theta_eq[1]=-0.6,-0.3"), parse_spec("cerebrocerebellum.output_scale=0,5")]
+    assert settings_per_job(5, 1) == 2 and settings_per_job(5, 2) == 1 and settings_per_job(1000, 2) == 8
+    rows = sweep(normal_walking, specs, duration=3.0, start_perturbation=0.0, workers=1, at=1.5)
+    assert [r["changes"] for r in rows] == settings(specs, grid=False)
+    for row in rows:
+        own = run_headless(normal_walking, 3.0, progress=False,
+                           changes=[(1.5, row["changes"])] if row["changes"] else [])
+        assert {k: row["runs"][0][k] for k in SUMMARY_KEYS} == {k: own[k] for k in SUMMARY_KEYS}, row["changes"]
+        assert row["runs"][0]["fell_before_change"] is False
+    assert len({r["runs"][0]["distance_m"] for r in rows}) == len(rows)     # each setting its own run
 
 
 def test_at_from_the_command_line_leaves_out_what_cannot_change(tmp_path, normal_walking):

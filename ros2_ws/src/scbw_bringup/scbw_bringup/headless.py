@@ -11,7 +11,7 @@ delay in steps. For window w (steps wN .. wN + N - 1):
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -45,6 +45,9 @@ def check_changeable(keys, origin: str, advice: str = "change it in the scenario
                          f"{', '.join(CHANGE_FROZEN_KEYS)} sets where the run starts); {advice}")
 
 
+SAMPLE_FIELDS = ("q", "qd", "grf_x", "grf_y", "act", "force", "u_alpha", "u_desc")   # Recording's per-window lists
+
+
 @dataclass
 class Recording:
     """Everything a headless run produced, sample by sample (step k at t = k dt)."""
@@ -71,9 +74,14 @@ class Recording:
             self.u_alpha.append(u_alpha)
             self.u_desc.append(u_desc)
 
+    def copy(self) -> "Recording":
+        """A recording with the same samples that grows on its own (the samples are not changed once
+        recorded, so they are shared)."""
+        return replace(self, **{k: list(getattr(self, k)) for k in SAMPLE_FIELDS})
+
     def arrays(self) -> dict:
         cat = lambda xs: np.concatenate(xs) if xs else np.zeros((0,))
-        return {k: cat(getattr(self, k)) for k in ("q", "qd", "grf_x", "grf_y", "act", "force", "u_alpha", "u_desc")}
+        return {k: cat(getattr(self, k)) for k in SAMPLE_FIELDS}
 
 
 class Simulation:
@@ -174,6 +182,25 @@ class Simulation:
         built (CHANGE_FROZEN_SECTIONS), and those that only set the start (CHANGE_FROZEN_KEYS), cannot
         change mid-run: a ParamError says so. A new f_PG goes on from the pattern generator's present
         phase (PatternGenerator.take_state)."""
+        new = self._going_on_with(values, origin)
+        new.rec = self.rec
+        new.recorder, new.window_recorder = self.recorder, self.window_recorder
+        self.recorder = self.window_recorder = None
+        self.close()
+        return new
+
+    def forked(self, values: dict, origin: str = "a change during the run") -> "Simulation":
+        """As changed(), but this run stays as it is, open, and can be forked again: the new one
+        takes over its state and a copy of its recording, and no MCAP recorder. Several changes
+        can so go on from one formed gait (sweep --at), each exactly as if its own run had been
+        changed there."""
+        new = self._going_on_with(values, origin)
+        new.rec = self.rec.copy()
+        return new
+
+    def _going_on_with(self, values: dict, origin: str) -> "Simulation":
+        """A Simulation of this run's parameters with `values` changed that has taken over this
+        run's state and its step counts (changed(), forked())."""
         check_changeable(values, origin)
         params = self.params.with_values(values, origin=origin)
         new = Simulation(params, keep_muscles=self.rec.keep_muscles)
@@ -182,10 +209,7 @@ class Simulation:
         except Exception:
             new.close()
             raise
-        new.rec, new.total_steps, new.final_step = self.rec, self.total_steps, self.final_step
-        new.recorder, new.window_recorder = self.recorder, self.window_recorder
-        self.recorder = self.window_recorder = None
-        self.close()
+        new.total_steps, new.final_step = self.total_steps, self.final_step
         return new
 
     def take_state(self, other: "Simulation", r: int) -> None:

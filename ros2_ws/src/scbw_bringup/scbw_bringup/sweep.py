@@ -19,7 +19,8 @@ be swept around its own values.
 
 `--at T` applies each setting's changes at T s of the run instead of from its start (the scenario as it is
 until then, then `Simulation.changed`, as `scbw run --change T`): what a change does to the formed gait,
-apart from what it does to the gait's formation from Appendix C's start. Values of the sections that
+apart from what it does to the gait's formation from Appendix C's start. Each start's run up to T is made
+once for a job of up to MAX_SETTINGS_PER_JOB settings, which go on from forks of it. Values of the sections that
 cannot change during a run (headless.frozen_during_a_run) are refused in KEY=V1,..., and left out of
 --free's and --random's settings, which say so (a draw keeps its other values, the same as without --at).
 """
@@ -45,6 +46,7 @@ from .tune import _current, perturbed_starts, unit_coordinates
 
 SUMMARY_KEYS = ("fell", "fall_time_s", "distance_m", "mean_speed_mps", "trunk_pitch_deg", "stride_period_s",
                 "limit_cycle_rms_deg", "strikes_alternate")
+MAX_SETTINGS_PER_JOB = 8     # settings one job of `sweep --at` runs after one shared run up to --at (settings_per_job)
 
 
 def parse_spec(text: str, origin: str = "sweep") -> tuple[str, list[float]]:
@@ -128,25 +130,49 @@ def run_setting(params: Params, duration: float, changes: dict | None = None, at
     """One headless run of one setting from one start (the objects and summary of run.run_headless):
     the keys of SUMMARY_KEYS and gait_features, Section 3.1's features of its last three right
     strides as `scbw report` gives them (gait_features.features_summary; None without a stride).
-    With `at` (s, 0 < at < duration), params runs until then and `changes` from then on (Simulation.changed),
-    and the result also says fell_before_change: a run that has fallen by then is not changed, and its fall
-    is the scenario's, not the setting's. Without it the setting is params as given. Also what
-    tune.neighbour_terms runs for each neighbour."""
+    With `at` (s, 0 < at < duration), params runs until then and `changes` from then on (run_settings_at).
+    Without it the setting is params as given. Also what tune.neighbour_terms runs for each neighbour."""
+    if at is not None:
+        return run_settings_at(params, duration, [changes or {}], at)[0]
     sim = Simulation(params, keep_muscles=False)
-    extra = {}
     try:
-        if at is not None:
-            sim.run(at)
-            extra["fell_before_change"] = sim.fell
-            if changes and not sim.fell:
-                sim = sim.changed(changes, origin=f"sweep --at {at:g}")
-        sim.run(duration - sim.t)
-        a = sim.rec.arrays()
-        s = summary_of(sim, a)
-        features = gf.features_summary(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
-                                       kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
+        sim.run(duration)
+        return _result(sim)
     finally:
         sim.close()
+
+
+def run_settings_at(params: Params, duration: float, changes_list: list[dict], at: float) -> list[dict]:
+    """run_setting's result for each setting of changes_list, from one start, the changes applied at
+    `at` s: params runs until then once, and each setting goes on from a fork of that run
+    (Simulation.forked), as its own run changed there would (Simulation.changed), to the bit. Each
+    result also says fell_before_change: a run that has fallen by then is not changed, and its fall
+    is the scenario's, not the setting's."""
+    base = Simulation(params, keep_muscles=False)
+    try:
+        base.run(at)
+        if base.fell:
+            base.run(duration - base.t)
+            return [_result(base, fell_before_change=True) for _ in changes_list]
+        results = []
+        for changes in changes_list:
+            sim = base.forked(changes, origin=f"sweep --at {at:g}")
+            try:
+                sim.run(duration - sim.t)
+                results.append(_result(sim, fell_before_change=False))
+            finally:
+                sim.close()
+        return results
+    finally:
+        base.close()
+
+
+def _result(sim: Simulation, **extra) -> dict:
+    """A finished run's SUMMARY_KEYS and gait_features (run_setting), and `extra`."""
+    a = sim.rec.arrays()
+    s = summary_of(sim, a)
+    features = gf.features_summary(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
+                                   kinematics=PlanarKinematics(sim.body.anth), q=a["q"], qd=a["qd"])
     return {**{k: s[k] for k in SUMMARY_KEYS}, "gait_features": features, **extra}
 
 
@@ -160,8 +186,20 @@ def changeable_only(settings_: list[dict]) -> tuple[list[dict], list[str]]:
 
 
 def _run_one(args) -> dict:
-    """run_setting of one (params, duration[, changes, at]) job of sweep's pool."""
+    """run_setting of one (params, duration) job of sweep's pool."""
     return run_setting(*args)
+
+
+def _run_chunk(args) -> list[dict]:
+    """run_settings_at of one (params, duration, changes_list, at) job of sweep's pool."""
+    return run_settings_at(*args)
+
+
+def settings_per_job(n_settings: int, workers: int) -> int:
+    """How many settings one job of `sweep --at` takes from one start (run_settings_at: the run up to
+    --at is made once per job): enough jobs to keep every worker busy twice over, and at most
+    MAX_SETTINGS_PER_JOB, so that progress is reported as the sweep goes."""
+    return max(1, min(MAX_SETTINGS_PER_JOB, n_settings // (2 * max(1, workers))))
 
 
 def features_met(run: dict) -> int | None:
@@ -191,15 +229,30 @@ def sweep(params: Params, specs: list[tuple[str, list[float]]], duration: float,
             check_changeable(changes, f"sweep --at {at:g}", advice="sweep it without --at, from the start")
         rows.append({"changes": changes, "starts": perturbed_starts(p, start_perturbation) if at is None else starts})
     n = len(rows[0]["starts"])                                  # runs per setting
-    jobs = [(q, duration) if at is None else (q, duration, r["changes"], at) for r in rows for q in r["starts"]]
     t0 = time.perf_counter()
-    results = []
+
+    def report(done: int) -> None:
+        if log:
+            log(f"  sweep: {done}/{len(rows)} settings, {time.perf_counter() - t0:.0f} s")
+    runs: list[list] = [[None] * n for _ in rows]
     with mp.get_context("fork").Pool(workers) as pool:
-        for k, res in enumerate(pool.imap(_run_one, jobs)):
-            results.append(res)
-            if log and (k + 1) % n == 0:
-                log(f"  sweep: {(k + 1) // n}/{len(rows)} settings, {time.perf_counter() - t0:.0f} s")
-    return [{"changes": r["changes"], "runs": results[i * n:(i + 1) * n]} for i, r in enumerate(rows)]
+        if at is None:
+            jobs = [(q, duration) for r in rows for q in r["starts"]]
+            for k, res in enumerate(pool.imap(_run_one, jobs)):
+                runs[k // n][k % n] = res
+                if (k + 1) % n == 0:
+                    report((k + 1) // n)
+        else:                   # each start's run up to --at made once per chunk of settings
+            size = settings_per_job(len(rows), workers)
+            chunks = [range(i, min(i + size, len(rows))) for i in range(0, len(rows), size)]
+            jobs = [(q, duration, [rows[i]["changes"] for i in chunk], at) for chunk in chunks for q in starts]
+            for k, res in enumerate(pool.imap(_run_chunk, jobs)):
+                chunk, start = chunks[k // n], k % n
+                for i, r in zip(chunk, res):
+                    runs[i][start] = r
+                if start == n - 1:
+                    report(chunk[-1] + 1)
+    return [{"changes": r["changes"], "runs": runs[i]} for i, r in enumerate(rows)]
 
 
 def format_row(row: dict, label: str | None = None) -> str:

@@ -42,6 +42,8 @@ def test_peaks_counts_prominent_maxima_only():
     x = np.linspace(0.0, 1.0, 201)
     two = np.exp(-((x - 0.25) / 0.08) ** 2) + 0.9 * np.exp(-((x - 0.75) / 0.08) ** 2)
     assert gf.peaks(two, 0.05) == [50, 150]
+    assert gf.prominence(two, 50) == pytest.approx(two[50] - two[0]) and gf.prominence(two, 150) == pytest.approx(
+        two[150] - two[100:150].min())              # above the higher of the lows on either side
     ripple = two + 0.01 * np.sin(2 * np.pi * 40 * x)             # ripple below the prominence
     assert len(gf.peaks(ripple, 0.05)) == 2
     assert gf.peaks(np.exp(-((x - 0.5) / 0.2) ** 2), 0.05) == [100]

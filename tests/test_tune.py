@@ -253,6 +253,25 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     assert c_loop - c_none == pytest.approx(7.0 * 1.0) and sl["loops"] == stays_up
 
 
+def test_the_hump_weight_prices_each_peak_beyond_two_by_how_far_it_stands_above_counting(normal_walking):
+    """hump_terms: each vertical peak beyond a stride's two most prominent costs its prominence less the 0.05 BW
+    that makes it count (a peak that flattens costs less and less, where the count jumps); two peaks cost
+    nothing, a fall or no stride NO_STRIDE_MISS. The default has two humps; stage 110's fit five peaks."""
+    from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, hump_terms
+
+    strides = [{"vgrf_peak_prominences_bw": [0.12, 2.0, 1.5, 0.07]}, {"vgrf_peak_prominences_bw": [2.0, 1.4]}]
+    assert hump_terms(strides) == {"extra_peak_bw": pytest.approx((0.07 + 0.02) / 2)}
+    assert hump_terms(strides, fell=True) == hump_terms([]) == {"extra_peak_bw": NO_STRIDE_MISS}
+    base, _ = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
+    c_hump, sh = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, hump_weight=50.0)
+    assert sh["humps"] == {"extra_peak_bw": 0.0} and c_hump == base
+    five = load_scenario(ROOT / "scenarios/tuning/normal_walking_110_fit.toml")
+    five_base, _ = evaluate(five, 6.0, 1.2, rms_weight=0.0)
+    c_hump, sh = evaluate(five, 6.0, 1.2, rms_weight=0.0, hump_weight=50.0)
+    assert sh["humps"]["extra_peak_bw"] > 0.1
+    assert c_hump - five_base == pytest.approx(50.0 * sh["humps"]["extra_peak_bw"])
+
+
 def test_the_normative_term_is_the_rms_from_the_normative_gait_cycle(normal_walking):
     """normative_terms on made-up strides with known answers: a right foot whose ground reaction is
     data/normative's mean curve misses it by almost nothing; the same without its horizontal force

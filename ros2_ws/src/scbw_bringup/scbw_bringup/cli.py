@@ -64,6 +64,10 @@ TUNE_TERM_WEIGHTS = (
      "weight of the valley term (rad by which the right ankle's deepest plantarflexion lies "
      "below the deepest within 0.15 of a stride around toe-off, mean of the last three "
      "strides); 0 = off"),
+    ("--hump-weight", 0.0,
+     "weight of the hump term (BW by which the right foot's vertical reaction's peaks beyond the two most "
+     "prominent stand above the 0.05 BW that makes a peak count, mean of the last three strides; 0 with two "
+     "peaks or fewer; a fall misses it by 1); 0 = off"),
     ("--count-weight", 0.0,
      "weight of the feature-count term (per Section 3.1 feature, the fraction of the last "
      "three right strides that fail acceptance 2's check; a run that falls fails each); "

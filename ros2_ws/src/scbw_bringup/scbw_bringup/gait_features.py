@@ -51,20 +51,18 @@ def right_strides(grf_y: np.ndarray, dt: float, last: int = 3) -> list[tuple[int
 
 
 def peaks(y: np.ndarray, min_prominence: float) -> list[int]:
-    """Indices of local maxima standing at least min_prominence above the lower of the two
-    minima that separate them from higher ground."""
-    out = []
-    for k in range(1, len(y) - 1):
-        if y[k] >= y[k - 1] and y[k] > y[k + 1]:
-            left = y[:k][::-1]
-            right = y[k + 1:]
-            lh = left[np.argmax(left > y[k])] if np.any(left > y[k]) else None
-            lm = np.min(left[:np.argmax(left > y[k])]) if lh is not None else np.min(left)
-            rm = np.min(right[:np.argmax(right > y[k])]) if np.any(right > y[k]) else np.min(right)
-            if y[k] - max(lm, rm) >= min_prominence:
-                out.append(k)
-    return out
+    """Indices of local maxima whose prominence is at least min_prominence."""
+    return [k for k in range(1, len(y) - 1)
+            if y[k] >= y[k - 1] and y[k] > y[k + 1] and prominence(y, k) >= min_prominence]
 
+
+def prominence(y: np.ndarray, k: int) -> float:
+    """How far y[k], a local maximum, stands above the higher of the two minima that separate it
+    from higher ground on either side (or from the ends of y)."""
+    left, right = y[:k][::-1], y[k + 1:]
+    lm = np.min(left[:np.argmax(left > y[k])]) if np.any(left > y[k]) else np.min(left)
+    rm = np.min(right[:np.argmax(right > y[k])]) if np.any(right > y[k]) else np.min(right)
+    return float(y[k] - max(lm, rm))
 
 def propulsion_timing(fx: np.ndarray) -> tuple[float, float]:
     """When one stance's horizontal ground reaction fx (BW, samples from heel strike to toe-off)
@@ -117,6 +115,7 @@ def stride_features(Fy: np.ndarray, Fx: np.ndarray, ankle: np.ndarray, knee: np.
     return {
         "vgrf_peaks": p,
         "vgrf_peak_values_bw": [float(smooth[k]) for k in p],
+        "vgrf_peak_prominences_bw": [prominence(smooth, k) for k in p],
         "stance_samples": n,
         "braking_bw": float(fx[:early(BRAKING_FRACTION)].mean()),
         "propulsion_bw": float(fx[int(PROPULSION_FRACTION * n):].mean()),

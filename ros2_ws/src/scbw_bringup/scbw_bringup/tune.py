@@ -408,6 +408,22 @@ def valley_terms(strides: list[dict], fell: bool = False) -> dict:
     return {"push_off_excess_rad": float(np.mean([f["push_off_excess_rad"] for f in strides]))}
 
 
+def hump_terms(strides: list[dict], fell: bool = False) -> dict:
+    """How far the vertical reaction lies from two humps by peaks too many (docs/MODEL.md, Tuning: stage 114):
+    extra_peak_bw, the mean over the right strides (strides: gait_features.run_features of the run) of how far
+    each peak beyond the two most prominent stands above gait_features.VGRF_PEAK_PROMINENCE (BW): how much it
+    must flatten to stop counting. 0 with two peaks or fewer (the feature and count terms price too few); it
+    shrinks smoothly as an extra peak flattens, where the feature term's EXTRA_PEAK_MISS and the count term
+    jump. A run that falls, or has no complete stride, misses it by NO_STRIDE_MISS."""
+    from . import gait_features as gf
+
+    if fell or not strides:
+        return {"extra_peak_bw": NO_STRIDE_MISS}
+    extra = [sum(p - gf.VGRF_PEAK_PROMINENCE for p in sorted(f["vgrf_peak_prominences_bw"], reverse=True)[2:])
+             for f in strides]
+    return {"extra_peak_bw": float(np.mean(extra))}
+
+
 def propulsion_timing_terms(params: Params, strides: list[dict], target_speed: float) -> dict:
     """How far in stance the run's propulsion lies from the normative one (docs/MODEL.md, Findings:
     normal_walking_d3's horizontal force turns forwards and peaks half a stance early): propulsion_onset and
@@ -506,7 +522,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
              loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
              strike_knee_weight: float = 0.0, support_weight: float = 0.0, flight_weight: float = 100.0,
              loading_response_weight: float = 0.0, symmetry_weight: float = 0.0, slip_weight: float = 0.0,
-             falls_miss_features: bool = False, feature_strides: int = FEATURE_STRIDES) -> tuple[float, dict]:
+             hump_weight: float = 0.0, falls_miss_features: bool = False, feature_strides: int = FEATURE_STRIDES) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
@@ -528,6 +544,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
            horizontal force turns forwards and peaks away from the normative stance's)
          + valley_weight x valley_terms (rad by which the deepest plantarflexion lies below the deepest
            around toe-off)
+         + hump_weight x hump_terms (BW by which the vertical reaction's peaks beyond two stand above the
+           prominence that makes them count)
          + count_weight x the sum of count_terms (per feature, the fraction of the last three right strides
            without it; a run that falls lacks each)
          + knee_weight x knee_terms (rad by which the early-stance knee stays above the flexion the
@@ -548,7 +566,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
          + slip_weight x the sum of slip_terms (m per stride by which the right heel and toe slide backwards
            on the ground, Eq. 31 acting)
          + loop_weight x the sum of loop_terms (the walk goes on without a supraspinal loop; two more runs).
-    The feature, strike, propulsion-timing, valley, count, knee and whip terms read the last feature_strides right
+    The feature, strike, propulsion-timing, valley, hump, count, knee and whip terms read the last feature_strides right
     strides (FEATURE_STRIDES, 3, as stages 1-97 ran; more prices a feature that comes and goes over the walk,
     stage 96's fit). With falls_miss_features a run that falls misses each feature term by NO_STRIDE_MISS: the strides
     before a fall earn nothing (without it, as stages 1-42 ran, a body that falls in two seconds with
@@ -573,7 +591,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["posture"] = posture_terms(params, a["q"], a["grf_y"])
         if timing_weight:
             s["timing"] = timing_terms(params, a["grf_y"], target_speed)
-        if any((feature_weight, strike_weight, propulsion_timing_weight, valley_weight, count_weight,
+        if any((feature_weight, strike_weight, propulsion_timing_weight, valley_weight, hump_weight, count_weight,
                 knee_weight, whip_weight)):   # the terms of the last feature_strides right strides, measured once
             strides = gf.run_features(leg_angles(a["q"]), a["grf_x"], a["grf_y"], sim.weight, sim.dt,
                                       last=feature_strides, kinematics=sim.body.kin, q=a["q"], qd=a["qd"])
@@ -587,6 +605,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
             s["propulsion_timing"] = propulsion_timing_terms(params, strides, target_speed)
         if valley_weight:
             s["valley"] = valley_terms(strides, s["fell"])
+        if hump_weight:
+            s["humps"] = hump_terms(strides, s["fell"])
         if count_weight:
             s["counts"] = count_terms(strides, s["fell"])
         if knee_weight:
@@ -631,7 +651,7 @@ def evaluate(params: Params, duration: float, target_speed: float,
               ("lock", lock_weight), ("loading", loading_weight), ("landing", landing_weight),
               ("whip", whip_weight), ("strike_knee", strike_knee_weight), ("support", support_weight),
               ("loading_response", loading_response_weight), ("symmetry", symmetry_weight),
-              ("slip", slip_weight))
+              ("slip", slip_weight), ("humps", hump_weight))
     for key, weight in priced:          # each term that was measured above, in this order
         if weight:
             cost += weight * sum(s[key].values())

@@ -1,9 +1,8 @@
 """The gait of normal walking has the features of the paper's Section 3.1, on a fresh run.
 
 The acceptance numbers are asserted as the walking issue states them. The fitted gait walks
-30 s at 1.32 m/s, at dt and dt/2, but without one of the paper's features (docs/MODEL.md,
-Findings): the test it does not pass yet is marked xfail(strict=True), so it still runs, still
-reports, and fails the suite the day it starts passing, which is when the marker must go."""
+30 s at 1.24 m/s, at dt and dt/2, with all five features (docs/MODEL.md, Findings: the default
+walk)."""
 from __future__ import annotations
 
 import numpy as np
@@ -15,7 +14,6 @@ from scbw_bringup.run import summary_of
 from scbw_body.kinematics import leg_angles
 
 SECONDS = 15.0
-NOT_YET = pytest.mark.xfail(strict=True, reason="the fitted gait does not have this yet (docs/MODEL.md, Findings)")
 
 
 @pytest.fixture(scope="module")
@@ -124,7 +122,6 @@ def test_ankle_push_off_valley(walk):
         assert gf.feature_checks(f)["push_off_valley"] and gf.feature_misses(f)["push_off_valley"] == 0.0
 
 
-@NOT_YET
 def test_knee_bends_a_little_in_early_stance(walk):
     for f in walk["features"]:
         e = f["early_knee_flexion_rad"]

@@ -171,8 +171,8 @@ def box_contacts(params, q, grf_y, t_from: float):
 
 
 def test_the_step_over_pulse_clears_a_box_the_swing_foot_trips_on(normal_walking):
-    """scenarios/step_over.toml: an 8-cm box 6 cm long where the default's right toe swings at 10.56 s,
-    about 5 cm above the ground (only heel and toe points meet the ground, Appendix B). Without a pulse the
+    """scenarios/step_over.toml: an 8-cm box 6 cm long where the default's right toe swings at 10.47 s,
+    about 6 cm above the ground (only heel and toe points meet the ground, Appendix B). Without a pulse the
     right toe reaches it first and the body falls; with the step-over preset from 10 s (Section 3.2.2)
     the right foot passes over it without touching, and the walk goes on and comes back to its cycle.
     On flat ground the run without a pulse walks on."""
@@ -193,7 +193,7 @@ def test_the_step_over_pulse_clears_a_box_the_swing_foot_trips_on(normal_walking
     fall, a = out["trip"]
     assert fall is not None and 10.5 < fall < 14.0
     first = box_contacts(box, a["q"], a["grf_y"], 9.0)
-    assert min(first, key=first.get) == 1 and 10.5 < first[1] < 10.6, first     # the right toe, in swing
+    assert min(first, key=first.get) == 1 and 10.4 < first[1] < 10.55, first    # the right toe, in swing
     fall, a = out["step"]
     assert fall is None
     first = box_contacts(box, a["q"], a["grf_y"], 9.0)

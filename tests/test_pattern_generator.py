@@ -93,10 +93,11 @@ def test_onset_phase_is_where_each_sampled_pulse_switches_on(params, scenario):
     for i in range(4):
         on, _ = edges(u[:, 0, i] > 0, phase_right)
         assert len(on) >= 1 and np.all(np.abs(on - pg.onset_phase(i)) < 2e-5), (i, on, pg.onset_phase(i))
+    table2 = PatternGenerator(params)
     if scenario is None:
         assert pg.onset_phase(2) == pytest.approx(0.59)
-    else:
-        assert abs(pg.onset_phase(2) - 0.59) > 0.01          # the default moved u_PG,3 (D4)
+    else:                                                 # the default moved u_PG,1 by 0.10 of a cycle (D4)
+        assert max(abs(pg.onset_phase(i) - table2.onset_phase(i)) for i in range(4)) > 0.05
 
 
 

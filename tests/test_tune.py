@@ -16,6 +16,7 @@ from scbw_core.params import load_scenario
 from scbw_spinal.pattern_generator import PatternGenerator
 
 STAGE_91_FIT = str(ROOT / "scenarios" / "tuning" / "normal_walking_91_fit.toml")   # the default of 2026-12-23 to 24
+STAGE_101_FIT = str(ROOT / "scenarios" / "tuning" / "normal_walking_101_fit.toml")  # the default of 2026-12-24, before 114
 
 
 def posture(n, knee_r, knee_l, ankle_r, trunk, stance_r, stance_l):
@@ -212,23 +213,29 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
     misses = sf["features"]
     assert set(misses) == {"vgrf_two_peaks", "braking_then_propulsion", "push_off_valley", "early_stance_knee",
                            "swing_knee"}
-    # the default has the push-off valley and the swing knee, not the early-stance knee (docs/MODEL.md, Findings)
-    assert misses["push_off_valley"] == 0.0 and misses["swing_knee"] == 0.0 and misses["early_stance_knee"] > 0.05
+    # over its first 6 s the default has the push-off valley, the early-stance knee and the swing knee on its last
+    # three strides (docs/MODEL.md, Findings: the default walk); stage 101's fit (the default before it) not the knee
+    assert misses["push_off_valley"] == misses["early_stance_knee"] == misses["swing_knee"] == 0.0
     assert c_feat - base == pytest.approx(100.0 * sum(misses.values()))
+    locked = load_scenario(STAGE_101_FIT)
+    locked_base, _ = evaluate(locked, 6.0, 1.2, rms_weight=0.0)
+    c_feat, sf = evaluate(locked, 6.0, 1.2, rms_weight=0.0, feature_weight=100.0)
+    assert sf["features"]["early_stance_knee"] > 0.05 and sf["features"]["push_off_valley"] == 0.0
+    assert c_feat - locked_base == pytest.approx(100.0 * sum(sf["features"].values()))
     c_norm, sn = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, normative_weight=50.0)
     assert set(sn["normative"]) == {"grf_bw", "joints_rad"} and min(sn["normative"].values()) > 0.1
     assert c_norm - base == pytest.approx(50.0 * sum(sn["normative"].values()))
     c_strike, ss = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert set(ss["strike"]) == {"heel_retraction_mps"} and ss["strike"]["heel_retraction_mps"] >= 0.0
     assert c_strike - base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
-    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.0 over the first 6 s (stage 91's fit: 0.37 m/s)
+    default_heel = ss["strike"]["heel_retraction_mps"]      # 0.97 over the first 6 s (stage 101's fit 0.0, 91's 0.37 m/s)
     still = load_scenario("normal_walking_paper_epochs")   # stage 25's heel lands about still (docs/MODEL.md, Findings)
     _, ss = evaluate(still, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
     assert ss["strike"]["heel_retraction_mps"] < 0.2
     stiff = load_scenario("normal_walking_paper_stiffness")    # its heel lands sliding back (docs/MODEL.md, Findings)
     stiff_base, _ = evaluate(stiff, 6.0, 1.2, rms_weight=0.0)
     c_strike, ss = evaluate(stiff, 6.0, 1.2, rms_weight=0.0, strike_weight=20.0)
-    assert ss["strike"]["heel_retraction_mps"] > 1.0 and default_heel < 0.5 * ss["strike"]["heel_retraction_mps"]
+    assert ss["strike"]["heel_retraction_mps"] > 1.0 and default_heel < 0.6 * ss["strike"]["heel_retraction_mps"]
     assert c_strike - stiff_base == pytest.approx(20.0 * ss["strike"]["heel_retraction_mps"])
     c_prop, sp = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, propulsion_timing_weight=30.0)
     # the default turns forwards at 0.21 of stance (normative 0.53) and peaks at 0.49 (0.87) over the first 6 s
@@ -256,7 +263,8 @@ def test_the_rms_feature_normative_strike_valley_and_loop_weights_price_their_te
 def test_the_hump_weight_prices_each_peak_beyond_two_by_how_far_it_stands_above_counting(normal_walking):
     """hump_terms: each vertical peak beyond a stride's two most prominent costs its prominence less the 0.05 BW
     that makes it count (a peak that flattens costs less and less, where the count jumps); two peaks cost
-    nothing, a fall or no stride NO_STRIDE_MISS. The default has two humps; stage 110's fit five peaks."""
+    nothing, a fall or no stride NO_STRIDE_MISS. The default has two humps (a third, barely counting, on one of
+    its first strides); stage 110's fit five peaks."""
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, hump_terms
 
     strides = [{"vgrf_peak_prominences_bw": [0.12, 2.0, 1.5, 0.07]}, {"vgrf_peak_prominences_bw": [2.0, 1.4]}]
@@ -264,7 +272,8 @@ def test_the_hump_weight_prices_each_peak_beyond_two_by_how_far_it_stands_above_
     assert hump_terms(strides, fell=True) == hump_terms([]) == {"extra_peak_bw": NO_STRIDE_MISS}
     base, _ = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
     c_hump, sh = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, hump_weight=50.0)
-    assert sh["humps"] == {"extra_peak_bw": 0.0} and c_hump == base
+    assert 0.0 <= sh["humps"]["extra_peak_bw"] < 0.01
+    assert c_hump - base == pytest.approx(50.0 * sh["humps"]["extra_peak_bw"])
     five = load_scenario(ROOT / "scenarios/tuning/normal_walking_110_fit.toml")
     five_base, _ = evaluate(five, 6.0, 1.2, rms_weight=0.0)
     c_hump, sh = evaluate(five, 6.0, 1.2, rms_weight=0.0, hump_weight=50.0)
@@ -401,7 +410,7 @@ def test_a_candidate_whose_cost_is_not_a_number_ranks_last(normal_walking, monke
 
 
 def test_a_run_that_diverges_costs_its_fall_and_more(normal_walking, monkeypatch):
-    """A knee lock 1000 x as stiff (K_k 5e6 Nm/rad) blows up at dt = 0.5 ms within 0.3 s (C18). With
+    """A knee lock 1000 x as stiff (K_k 5e6 Nm/rad) blows up at dt = 0.5 ms within 0.4 s (C18). With
     stage 68's heavy terms a plain fall costs more than 1e4, the flat cost a divergence had until
     2026-12-20, which CMA-ES then ranked above every fall. Now it costs what it would as a fall, plus
     DIVERGED_PENALTY, and so more than a body that falls later without blowing up."""
@@ -414,7 +423,7 @@ def test_a_run_that_diverges_costs_its_fall_and_more(normal_walking, monkeypatch
     assert s["fell"] and not s["diverged"] and fall > 1e4
     wild = normal_walking.with_values({"knee_lock.K_k": 5e6}, origin="test")
     blown, s = tune.evaluate(wild, 3.0, 1.2, **heavy)
-    assert s["fell"] and s["diverged"] and s["fall_time_s"] < 0.3
+    assert s["fell"] and s["diverged"] and s["fall_time_s"] < 0.4
     assert blown > fall
     real = run.summary_of
     monkeypatch.setattr(run, "summary_of", lambda *a: dict(real(*a), diverged=False))
@@ -445,15 +454,20 @@ def test_the_count_term_is_the_fraction_of_strides_without_each_feature():
 
 
 def test_the_count_weight_prices_the_missing_features(normal_walking):
-    """evaluate adds count_weight x the sum of count_terms: the default lacks the early-stance knee
-    bending in each of its last three strides over 6 s, stage 91's fit (the default before it) the
-    push-off valley too (docs/MODEL.md, Findings)."""
+    """evaluate adds count_weight x the sum of count_terms: over its first 6 s the default has the valley, the
+    early-stance knee and the swing knee in each of its last three strides (its humps and braking are still
+    forming); stage 101's fit (the default before it) lacks the early-stance knee bending in each, stage 91's
+    fit (the one before that) the push-off valley too (docs/MODEL.md, Findings)."""
     from scbw_bringup.tune import evaluate
 
     base, _ = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
     cost, s = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, count_weight=50.0)
+    assert s["counts"]["push_off_valley"] == s["counts"]["early_stance_knee"] == s["counts"]["swing_knee"] == 0.0
+    assert cost - base == pytest.approx(50.0 * sum(s["counts"].values()))
+    locked = load_scenario(STAGE_101_FIT)
+    base, _ = evaluate(locked, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(locked, 6.0, 1.2, rms_weight=0.0, count_weight=50.0)
     assert s["counts"]["push_off_valley"] == 0.0 and s["counts"]["early_stance_knee"] == 1.0
-    assert s["counts"]["swing_knee"] == 0.0
     assert cost - base == pytest.approx(50.0 * sum(s["counts"].values()))
     before = load_scenario(STAGE_91_FIT)
     base, _ = evaluate(before, 6.0, 1.2, rms_weight=0.0)
@@ -464,8 +478,9 @@ def test_the_count_weight_prices_the_missing_features(normal_walking):
 
 def test_the_knee_term_shrinks_as_a_locked_knee_nears_flexion(normal_walking):
     """knee_terms: max(0, the most flexed angle after the most extended one + 3 deg), the mean of the
-    strides; NO_STRIDE_MISS for no stride or a fall. The default's knee stays in its lock, past straight,
-    so it misses by more than 3 deg (6.0 over the first 6 s); evaluate prices it by knee_weight."""
+    strides; NO_STRIDE_MISS for no stride or a fall. Stage 101's fit (the default before the present one)
+    keeps its knee in its lock, past straight, so it misses by more than 3 deg (6.0 over the first 6 s);
+    evaluate prices it by knee_weight."""
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, knee_terms
 
     at = lambda d: {"early_knee_lowest_after_peak_rad": np.radians(d)}
@@ -473,8 +488,9 @@ def test_the_knee_term_shrinks_as_a_locked_knee_nears_flexion(normal_walking):
     assert knee_terms([at(-5.0)]) == {"knee_above_flexion_rad": 0.0}
     assert knee_terms([]) == {"knee_above_flexion_rad": NO_STRIDE_MISS}
     assert knee_terms([at(-5.0)], fell=True) == {"knee_above_flexion_rad": NO_STRIDE_MISS}
-    base, _ = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0)
-    cost, s = evaluate(normal_walking, 6.0, 1.2, rms_weight=0.0, knee_weight=100.0)
+    locked = load_scenario(STAGE_101_FIT)
+    base, _ = evaluate(locked, 6.0, 1.2, rms_weight=0.0)
+    cost, s = evaluate(locked, 6.0, 1.2, rms_weight=0.0, knee_weight=100.0)
     assert np.radians(3.0) < s["knee"]["knee_above_flexion_rad"] < np.radians(8.0)
     assert cost - base == pytest.approx(100.0 * s["knee"]["knee_above_flexion_rad"])
 
@@ -570,7 +586,8 @@ def test_the_landing_term_prices_a_flat_landing():
 def test_the_whip_term_prices_a_swing_knee_faster_than_a_human_s(normal_walking):
     """whip_terms: max(0, 1 - normative / rate) of each stride's fastest late-swing knee extension, against the
     normative knee's (3.4 deg per % of the cycle at free speed, 6.0 rad per stride); the default's knee
-    extends about three times as fast (docs/MODEL.md, Findings: the swing knee whips). No stride or a fall
+    extends about 1.7 times as fast, stage 101's fit's (the default before it) 3.4 times (docs/MODEL.md,
+    Findings: the swing knee whips). No stride or a fall
     misses it by NO_STRIDE_MISS; evaluate prices it by whip_weight."""
     from scbw_bringup.report import normative_swing_knee_extension_rate
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, whip_terms
@@ -583,7 +600,7 @@ def test_the_whip_term_prices_a_swing_knee_faster_than_a_human_s(normal_walking)
     assert whip_terms(p, [], 1.2) == whip_terms(p, [slow], 1.2, fell=True) == {"swing_knee_whip": NO_STRIDE_MISS}
     base, _ = evaluate(p, 6.0, 1.2, rms_weight=0.0)
     cost, s = evaluate(p, 6.0, 1.2, rms_weight=0.0, whip_weight=100.0)
-    assert 0.6 < s["whip"]["swing_knee_whip"] < 0.8
+    assert 0.3 < s["whip"]["swing_knee_whip"] < 0.5
     assert cost - base == pytest.approx(100.0 * s["whip"]["swing_knee_whip"])
 
 
@@ -592,8 +609,8 @@ def test_the_loading_response_term_prices_the_knee_from_heel_strike_to_its_flexi
     samples from heel strike to the end of loading response (the mean knee's first flexion peak, 12 % of the cycle
     at free speed), mean over the strides given. A knee on the band's mean misses nothing, a straight one misses
     the band's lower edge on the mean, one 2 deg above the band misses 2 deg. No stride or a fall misses it by
-    NO_STRIDE_MISS; evaluate prices it by loading_response_weight, and the default's knee, in its lock through
-    loading, misses it by 10-25 deg."""
+    NO_STRIDE_MISS; evaluate prices it by loading_response_weight, and the default's knee, which bends by about
+    4 deg after the impact where a human's flexes by 15-20 deg, misses it by 10-25 deg."""
     from scbw_body.kinematics import q_from_leg_angles
     from scbw_bringup.report import normative_joint
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, loading_response_terms, loading_response_window
@@ -660,8 +677,8 @@ def test_the_symmetry_term_prices_a_limp():
 def test_the_slip_term_prices_the_stance_foot_sliding_back():
     """slip_terms: how far the right heel and toe slide backwards on the ground, m per stride over the last three
     right strides (foot_slip.foot_slip, which tests/test_report.py checks against known answers and against the
-    ground model's own stick/slip state). On the default the toe slides back several centimetres per stride at push-off, its heel far
-    less (docs/MODEL.md, Findings: "The stance toe slides back at push-off"); evaluate adds slip_weight times
+    ground model's own stick/slip state). On the default the toe slides back several centimetres per stride at push-off, its heel
+    a fifth of that (0.054 and 0.010 m over 8 s) (docs/MODEL.md, Findings: "The stance toe slides back at push-off"); evaluate adds slip_weight times
     their sum; a fall, or no stride, misses each by NO_STRIDE_MISS."""
     from scbw_bringup.tune import NO_STRIDE_MISS, evaluate, slip_terms
 
@@ -669,7 +686,7 @@ def test_the_slip_term_prices_the_stance_foot_sliding_back():
     base, _ = evaluate(p, 8.0, 1.2, rms_weight=0.0)
     cost, s = evaluate(p, 8.0, 1.2, rms_weight=0.0, slip_weight=1000.0)
     slip = s["slip"]
-    assert slip["toe_back_m"] > 0.03 and slip["toe_back_m"] > 10 * slip["heel_back_m"] >= 0.0
+    assert slip["toe_back_m"] > 0.03 and slip["toe_back_m"] > 3 * slip["heel_back_m"] >= 0.0
     assert cost - base == pytest.approx(1000.0 * (slip["toe_back_m"] + slip["heel_back_m"]))
     missed = {"heel_back_m": NO_STRIDE_MISS, "toe_back_m": NO_STRIDE_MISS}
     a = {"q": np.zeros((10, 9)), "qd": np.zeros((10, 9)), "grf_x": np.zeros((10, 4)), "grf_y": np.zeros((10, 4))}

@@ -25,7 +25,11 @@ import time
 PRESETS = {
     # Section 3.2.1: right (swing) leg [0.2 0 0 0 0.2 0 0 0 0], left (stance) leg [0 0 0.4 0 ...]
     "kick": {"W_V": {"right": [0.2, 0, 0, 0, 0.2, 0, 0, 0, 0], "left": [0, 0, 0.4, 0, 0, 0, 0, 0, 0]},
-             "duration": 0.15, "theta_th": {}, "amplitude_over_m_PG": 1.0},
+             "duration": 0.15, "theta_th": {},
+             # at m_PG the default walk (stage 114's fit) falls within 3.4 s of a kick on flat ground; 0.75-0.85
+             # m_PG is absorbed, kicked at 6-13 s, and meets scenarios/kick.toml's ball higher and faster than the
+             # ordinary swing (C23)
+             "amplitude_over_m_PG": 0.8},
     # Section 3.2.2: right [0.7 0 0.55 0 0.3 0 0 0 0], left [0.2 0 0 0 0.3 0 0 0 0];
     # theta_th of the swing leg [0.35, -0.65, 0.55] while the pulse is on
     "step_over": {"W_V": {"right": [0.7, 0, 0.55, 0, 0.3, 0, 0, 0, 0], "left": [0.2, 0, 0, 0, 0.3, 0, 0, 0, 0]},

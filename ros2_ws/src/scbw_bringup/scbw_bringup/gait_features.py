@@ -64,6 +64,7 @@ def prominence(y: np.ndarray, k: int) -> float:
     rm = np.min(right[:np.argmax(right > y[k])]) if np.any(right > y[k]) else np.min(right)
     return float(y[k] - max(lm, rm))
 
+
 def propulsion_timing(fx: np.ndarray) -> tuple[float, float]:
     """When one stance's horizontal ground reaction fx (BW, samples from heel strike to toe-off)
     turns from braking to propulsion, and when it propels most, each as a fraction of stance:

@@ -857,7 +857,7 @@ def test_the_neighbour_term_counts_the_neighbours_that_fall_or_miss_features():
     walk with the fit's four features (the early-stance knee missing: 1 of 5); moved by half of every
     range, they fall and miss all five."""
     from scbw_bringup.tune import neighbour_terms
-    fit = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_101_fit.toml"))
+    fit = load_scenario(STAGE_101_FIT)
     assert neighbour_terms(fit, 2, 1e-9, 3, 6.0) == {"neighbour_falls": 0.0,
                                                      "neighbour_features_missing": pytest.approx(0.2)}
     assert neighbour_terms(fit, 3, 0.5, 3, 6.0) == {"neighbour_falls": 1.0, "neighbour_features_missing": 1.0}
@@ -904,7 +904,7 @@ def test_the_neighbours_are_one_set_per_search_or_new_each_generation_with_neigh
     assert generation_weights(w, 104, 0) == generation_weights(w, 104, 5) == dict(w, neighbour_seed=104)
     assert [generation_weights(w, 104, g, True)["neighbour_seed"] for g in (0, 5)] == [[104, 1], [104, 6]]
     assert generation_weights({"rms_weight": 1.0}, 104, 5, True) == {"rms_weight": 1.0}     # the term off
-    fit = load_scenario(str(ROOT / "scenarios" / "tuning" / "normal_walking_101_fit.toml"))
+    fit = load_scenario(STAGE_101_FIT)
     draws = {str(seed): random_settings(fit, 2, 0.02, seed) for seed in (104, [104, 1], [104, 6])}
     assert draws["[104, 1]"] == random_settings(fit, 2, 0.02, [104, 1])
     assert draws["104"] != draws["[104, 1]"] != draws["[104, 6]"] != draws["104"]

@@ -537,7 +537,7 @@ def cmd_tune(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .headless import frozen_during_a_run
+    from .headless import frozen_keys
     from .sweep import (changeable_only, draws_summary, format_row, free_specs, parse_numbers, parse_spec, progress,
                         random_settings, sweep, write_json)
 
@@ -569,7 +569,7 @@ def cmd_sweep(args) -> int:
     if args.free:
         free = free_specs(params, factors, offsets)
         if args.at is not None:
-            left_out = sorted(k for k, _ in free if frozen_during_a_run(k))
+            left_out = frozen_keys(k for k, _ in free)
             free = [(k, v) for k, v in free if k not in left_out]
         specs += free
     random, draws = None, None

@@ -35,10 +35,16 @@ def frozen_during_a_run(key: str) -> bool:
     return key.split(".", 1)[0] in CHANGE_FROZEN_SECTIONS or key.split("[", 1)[0] in CHANGE_FROZEN_KEYS
 
 
+def frozen_keys(keys) -> list[str]:
+    """The keys of `keys` (distinct "section.key..." strings) that cannot change during a run
+    (frozen_during_a_run), sorted: what check_changeable refuses and sweep --at leaves out."""
+    return sorted(k for k in keys if frozen_during_a_run(k))
+
+
 def check_changeable(keys, origin: str, advice: str = "change it in the scenario file instead") -> None:
     """A ParamError naming `origin` and the keys ("section.key...") that Simulation.changed refuses,
     ending with `advice`: what to do instead."""
-    frozen = sorted(k for k in keys if frozen_during_a_run(k))
+    frozen = frozen_keys(keys)
     if frozen:
         raise ParamError(f"{origin}: {', '.join(frozen)}: cannot change during a run (the body, its state and the "
                          f"delay lines are built from {', '.join(CHANGE_FROZEN_SECTIONS)}, and "

@@ -26,6 +26,7 @@ cannot change during a run (headless.frozen_during_a_run) are refused in KEY=V1,
 """
 from __future__ import annotations
 
+import copy
 import itertools
 import json
 import math
@@ -40,7 +41,7 @@ from scbw_core.params import ParamError, Params, parse_path
 from scbw_body.kinematics import PlanarKinematics, leg_angles
 
 from . import gait_features as gf
-from .headless import Simulation, check_changeable, frozen_during_a_run
+from .headless import Simulation, check_changeable, frozen_keys
 from .run import summary_of
 from .tune import _current, perturbed_starts, unit_coordinates
 
@@ -151,9 +152,10 @@ def run_settings_at(params: Params, duration: float, changes_list: list[dict], a
     base = Simulation(params, keep_muscles=False)
     try:
         base.run(at)
-        if base.fell:
+        if base.fell:               # every setting's run is the scenario's fall, measured once
             base.run(duration - base.t)
-            return [_result(base, fell_before_change=True) for _ in changes_list]
+            fallen = _result(base, fell_before_change=True)
+            return [copy.deepcopy(fallen) for _ in changes_list]
         results = []
         for changes in changes_list:
             sim = base.forked(changes, origin=f"sweep --at {at:g}")
@@ -178,9 +180,9 @@ def _result(sim: Simulation, **extra) -> dict:
 
 def changeable_only(settings_: list[dict]) -> tuple[list[dict], list[str]]:
     """The settings without the keys of the sections that cannot change during a run
-    (headless.frozen_during_a_run; for --free and --random with --at), those left empty dropped, and the keys
+    (headless.frozen_keys; for --random with --at), those left empty dropped, and the keys
     left out (sorted)."""
-    frozen = sorted({k for s in settings_ for k in s if frozen_during_a_run(k)})
+    frozen = frozen_keys({k for s in settings_ for k in s})
     kept = [{k: v for k, v in s.items() if k not in frozen} for s in settings_]
     return [s for s in kept if s], frozen
 

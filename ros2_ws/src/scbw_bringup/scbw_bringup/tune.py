@@ -522,7 +522,8 @@ def evaluate(params: Params, duration: float, target_speed: float,
              loading_weight: float = 0.0, landing_weight: float = 0.0, whip_weight: float = 0.0,
              strike_knee_weight: float = 0.0, support_weight: float = 0.0, flight_weight: float = 100.0,
              loading_response_weight: float = 0.0, symmetry_weight: float = 0.0, slip_weight: float = 0.0,
-             hump_weight: float = 0.0, falls_miss_features: bool = False, feature_strides: int = FEATURE_STRIDES) -> tuple[float, dict]:
+             hump_weight: float = 0.0, falls_miss_features: bool = False,
+             feature_strides: int = FEATURE_STRIDES) -> tuple[float, dict]:
     """Run one candidate; return (cost, summary). Lower cost is better.
 
     cost = 10 x (distance short of target_speed x duration, m) + 10 x (time lost by a fall, s)
